@@ -1,0 +1,113 @@
+//! `torso config`: print the commented default configuration, or check a configuration and
+//! profile and explain what they mean.
+
+use crate::inputs::DeviceArgs;
+use anyhow::Result;
+use clap::Subcommand;
+use std::path::PathBuf;
+use torso_core::deg_from_rad as deg;
+use torso_runtime::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML};
+
+/// `torso config` subcommands.
+#[derive(Subcommand)]
+pub enum ConfigCmd {
+    /// Print a complete, commented default torso.toml (or, with --profile, an example profile).
+    Default {
+        /// Print an example rider profile instead.
+        #[arg(long)]
+        profile: bool,
+    },
+    /// Validate a torso.toml (and optionally a rider profile) and explain the values in force.
+    Check {
+        /// The device configuration to check.
+        file: PathBuf,
+        /// A rider profile to check against it.
+        #[arg(long, value_name = "FILE")]
+        profile: Option<PathBuf>,
+    },
+}
+
+/// Runs a `torso config` subcommand.
+pub fn run(cmd: ConfigCmd) -> Result<()> {
+    match cmd {
+        ConfigCmd::Default { profile: false } => print!("{DEFAULT_CONFIG_TOML}"),
+        ConfigCmd::Default { profile: true } => print!("{EXAMPLE_PROFILE_TOML}"),
+        ConfigCmd::Check { file, profile } => {
+            let args = DeviceArgs {
+                config: Some(file.clone()),
+                profile: profile.clone(),
+            };
+            let (cfg, mapping) = args.load()?;
+            let d = &cfg.device;
+            let t = &d.thresholds;
+            println!("{}: valid", file.display());
+            println!(
+                "  sensors: {} at {:?}",
+                d.fsr_count(),
+                d.locations.as_slice()
+            );
+            println!(
+                "  contact: sum of offset-corrected conductances >= {} uS",
+                d.contact_threshold_us
+            );
+            println!(
+                "  bending: twist about the bar IMU's {:?} axis, sign {:+}",
+                d.bend.axis, d.bend.sign
+            );
+            println!(
+                "  backward: over-bend <= {:.1} deg, full speed <= {:.1} deg, dead zone from {:.1} deg",
+                deg(t.bst),
+                deg(t.bm),
+                deg(t.bt)
+            );
+            println!(
+                "  forward: dead zone to {:.1} deg, full speed from theta_FM (default {:.1} deg), over-bend >= {:.1} deg",
+                deg(t.ft),
+                deg(d.theta_fm_default),
+                deg(t.fst)
+            );
+            println!(
+                "  speeds: v_max {} m/s (backward {} m/s), w_max {} rad/s; smoothing {:?} (tau {} s)",
+                d.v_max,
+                d.v_max * d.backward_weight,
+                d.w_max,
+                d.smoothing,
+                d.smoothing_tau_s
+            );
+            let s = &d.safety;
+            println!(
+                "  safety: arm after {} s in the dead zone; stale FSR {} s, IMU {} s; fall at {:.0} deg or {:.0} deg/s",
+                s.arm_time_s,
+                s.fsr_timeout_s,
+                s.imu_timeout_s,
+                deg(s.fall_angle_rad),
+                deg(s.fall_rate_radps)
+            );
+            println!(
+                "  limits: accel {} m/s^2, decel {} m/s^2, controlled stop {} m/s^2, angular {} rad/s^2; overrun above {} s at {} Hz",
+                s.max_accel_mps2,
+                s.max_decel_mps2,
+                s.stop_decel_mps2,
+                s.max_angular_accel_radps2,
+                s.max_dt_s,
+                d.rate_hz
+            );
+            if let Some(p) = profile {
+                let pr = mapping.profile();
+                println!("{}: valid for this device", p.display());
+                println!("  beta (posture boundaries): {:?}", pr.beta);
+                let names = ["SC", "TR", "BF", "TL", "SCC"];
+                for (j, name) in names.iter().enumerate() {
+                    let dj = pr.delta_postures[j];
+                    println!(
+                        "  {name:>3}: delta {dj:+.3}, theta_FM {:.1} deg (k_FM {:.3}, fitted {:.3})",
+                        deg(pr.posture_max.theta_fm(dj, t.ft, t.fst)),
+                        pr.k_fm[j],
+                        pr.posture_max.f1.eval(dj)
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}

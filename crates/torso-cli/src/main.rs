@@ -1,0 +1,65 @@
+//! `torso`: one command-line tool over the whole torso stack.
+//!
+//! Each subcommand lives in its own module under `cmd/`; this file only parses arguments and
+//! dispatches. Errors are reported with their full cause chain and a non-zero exit code.
+
+mod cmd;
+mod inputs;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Hands-free torso control for standing mobility devices.
+#[derive(Parser)]
+#[command(name = "torso", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print or check a device configuration (torso.toml) and rider profiles.
+    #[command(subcommand)]
+    Config(cmd::config::ConfigCmd),
+    /// Map JSON lines of (theta_b, lambda) on stdin to commands on stdout (unsmoothed).
+    Map(cmd::map::MapArgs),
+    /// Draw figures for papers and reports.
+    #[command(subcommand)]
+    Plot(cmd::plot::PlotCmd),
+    /// Time the mapping step on this machine.
+    Bench(cmd::bench::BenchArgs),
+    /// Simulations: the human-robot coupling (stiffness selection).
+    #[command(subcommand)]
+    Sim(cmd::sim::SimCmd),
+    /// Design tools for the compliant torso support.
+    #[command(subcommand)]
+    Design(cmd::design::DesignCmd),
+    /// Evaluate recorded runs of a user study (path, acceleration, study report).
+    #[command(subcommand)]
+    Eval(cmd::eval::EvalCmd),
+    /// Statistics for user studies (Wilcoxon signed-rank, SUS).
+    #[command(subcommand)]
+    Stats(cmd::stats::StatsCmd),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Config(c) => cmd::config::run(c),
+        Command::Map(a) => cmd::map::run(a),
+        Command::Plot(c) => cmd::plot::run(c),
+        Command::Bench(a) => cmd::bench::run(a),
+        Command::Sim(c) => cmd::sim::run(c),
+        Command::Design(c) => cmd::design::run(c),
+        Command::Eval(c) => cmd::eval::run(c),
+        Command::Stats(c) => cmd::stats::run(c),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,668 @@
+//! The device configuration (`torso.toml`, SPEC §6): the file's types (degrees, as clinicians
+//! write them) and [`DeviceConfig::validate`], which checks every value and yields the SI
+//! parameters the controller runs on ([`Device`]). A [`Device`] is valid by construction.
+
+use crate::bend::{Axis, BendGeometry};
+use crate::fsr::Divider;
+use crate::joystick::{Gate, Joystick};
+use crate::magnitude::Thresholds;
+use crate::smoothing::SmoothingMode;
+use crate::{Channels, MAX_FSRS, rad_from_deg};
+use core::fmt;
+
+/// What is wrong with one value of a configuration or profile.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Problem {
+    /// The value is outside its allowed range.
+    Range {
+        /// What was expected, e.g. "a finite number > 0".
+        expected: &'static str,
+        /// The value found.
+        found: f64,
+    },
+    /// An array has the wrong number of elements.
+    Length {
+        /// What was expected.
+        expected: &'static str,
+        /// The number found.
+        found: usize,
+    },
+    /// The value must be greater than another key's value.
+    Order {
+        /// The key it must exceed.
+        must_exceed: &'static str,
+        /// That key's value.
+        bound: f64,
+        /// This key's value.
+        found: f64,
+    },
+    /// Element `index` of an array that must strictly increase does not.
+    NotIncreasing {
+        /// Index (0-based) of the first element not greater than its predecessor.
+        index: usize,
+        /// Smallest allowed step between neighbours.
+        min_step: f64,
+    },
+    /// The array strictly decreases: the sensors are wired or listed in mirrored order.
+    Mirrored,
+    /// The calibration points do not determine the quadratic `k_FM(δ)`.
+    Singular,
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Problem::Range { expected, found } => write!(f, "expected {expected}, found {found}"),
+            Problem::Length { expected, found } => {
+                write!(f, "expected {expected}, found {found} elements")
+            }
+            Problem::Order {
+                must_exceed,
+                bound,
+                found,
+            } => write!(
+                f,
+                "expected a value greater than `{must_exceed}` ({bound}), found {found} \
+                 (order: theta_bst < theta_bm < theta_bt < 0 < theta_ft < theta_fm < theta_fst)"
+            ),
+            Problem::NotIncreasing { index, min_step } => write!(
+                f,
+                "expected strictly increasing values (steps of at least {min_step}), \
+                 but element {index} is not greater than element {}",
+                index.saturating_sub(1)
+            ),
+            Problem::Mirrored => write!(
+                f,
+                "expected increasing values, found them decreasing: the sensor order is \
+                 mirrored (reverse `fsr.locations` or the wiring, then calibrate again)"
+            ),
+            Problem::Singular => write!(
+                f,
+                "expected postures that determine the quadratic k_FM(delta) (at least 3 distinct deltas)"
+            ),
+        }
+    }
+}
+
+/// A configuration or profile value that failed validation, with its dotted key.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{key}`: {problem}")]
+pub struct ConfigError {
+    /// The dotted key, e.g. `mapping.theta_ft_deg`.
+    pub key: &'static str,
+    /// What is wrong with it.
+    pub problem: Problem,
+}
+
+pub(crate) fn range(key: &'static str, expected: &'static str, found: f64) -> ConfigError {
+    ConfigError {
+        key,
+        problem: Problem::Range { expected, found },
+    }
+}
+
+pub(crate) fn check(
+    ok: bool,
+    key: &'static str,
+    expected: &'static str,
+    found: f64,
+) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(range(key, expected, found))
+    }
+}
+
+pub(crate) fn positive(key: &'static str, v: f64) -> Result<(), ConfigError> {
+    check(v.is_finite() && v > 0.0, key, "a finite number > 0", v)
+}
+
+/// Checks that `values` strictly increase by at least `min_step`; a strictly decreasing array is
+/// reported as [`Problem::Mirrored`].
+pub(crate) fn increasing(
+    key: &'static str,
+    values: &[f64],
+    min_step: f64,
+) -> Result<(), ConfigError> {
+    for (i, v) in values.iter().enumerate() {
+        check(v.is_finite(), key, "finite numbers", *v)?;
+        let _ = i;
+    }
+    if values.len() >= 2 && values.windows(2).all(|w| w[1] < w[0]) {
+        return Err(ConfigError {
+            key,
+            problem: Problem::Mirrored,
+        });
+    }
+    for i in 1..values.len() {
+        if !(values[i] - values[i - 1] >= min_step && values[i] > values[i - 1]) {
+            return Err(ConfigError {
+                key,
+                problem: Problem::NotIncreasing { index: i, min_step },
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `[fsr]`: the pressure array.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct FsrSection {
+    /// Normalised sensor locations `s_i`, strictly increasing (2 to 16 sensors).
+    pub locations: Channels,
+    /// Divider supply voltage `V_s` (V).
+    pub supply_voltage: f64,
+    /// Divider measuring resistor `R_m` (Ω).
+    pub divider_resistor_ohm: f64,
+    /// Contact threshold on `Σ λ_i` (µS).
+    pub contact_threshold_us: f64,
+}
+
+impl Default for FsrSection {
+    fn default() -> Self {
+        FsrSection {
+            locations: Channels::from_slice(&[-1.0, -0.5, 0.0, 0.5, 1.0]).unwrap_or_default(),
+            supply_voltage: 5.0,
+            divider_resistor_ohm: 10_000.0,
+            contact_threshold_us: 5.0,
+        }
+    }
+}
+
+/// `[imu]`: how the bending angle is read.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct ImuSection {
+    /// Lateral axis of the bar IMU.
+    pub bend_axis: Axis,
+    /// `1.0` or `−1.0`, so forward bending reads positive.
+    pub bend_sign: f64,
+}
+
+impl Default for ImuSection {
+    fn default() -> Self {
+        ImuSection {
+            bend_axis: Axis::Y,
+            bend_sign: 1.0,
+        }
+    }
+}
+
+/// `[mapping]`: `P(θ_b)`, weights and the command.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+#[allow(missing_docs)]
+pub struct MappingSection {
+    pub theta_ft_deg: f64,
+    pub theta_fm_default_deg: f64,
+    pub theta_fst_deg: f64,
+    pub theta_bt_deg: f64,
+    pub theta_bm_deg: f64,
+    pub theta_bst_deg: f64,
+    /// Parabola ratio `κ` (the paper's `k_s`), in `(0, 1]`.
+    pub parabola_ratio: f64,
+    /// `W_v^b`, the backward weight, in `[−1, 0)`.
+    pub backward_weight: f64,
+    pub v_max_mps: f64,
+    pub w_max_radps: f64,
+    pub smoothing: SmoothingMode,
+    pub smoothing_tau_s: f64,
+}
+
+impl Default for MappingSection {
+    fn default() -> Self {
+        MappingSection {
+            theta_ft_deg: 3.0,
+            theta_fm_default_deg: 25.0,
+            theta_fst_deg: 40.0,
+            theta_bt_deg: -3.0,
+            theta_bm_deg: -12.0,
+            theta_bst_deg: -20.0,
+            parabola_ratio: 0.75,
+            backward_weight: -0.8,
+            v_max_mps: 1.0,
+            w_max_radps: 1.0,
+            smoothing: SmoothingMode::Ema,
+            smoothing_tau_s: 0.0949,
+        }
+    }
+}
+
+/// `[safety]`: the supervisor's limits (SPEC §3).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+#[allow(missing_docs)]
+pub struct SafetySection {
+    pub arm_time_s: f64,
+    pub fsr_timeout_s: f64,
+    pub imu_timeout_s: f64,
+    pub fall_angle_deg: f64,
+    pub fall_rate_deg_s: f64,
+    pub max_accel_mps2: f64,
+    pub max_decel_mps2: f64,
+    pub stop_decel_mps2: f64,
+    pub max_angular_accel_radps2: f64,
+    pub max_dt_s: f64,
+}
+
+impl Default for SafetySection {
+    fn default() -> Self {
+        SafetySection {
+            arm_time_s: 1.0,
+            fsr_timeout_s: 0.05,
+            imu_timeout_s: 0.10,
+            fall_angle_deg: 60.0,
+            fall_rate_deg_s: 200.0,
+            max_accel_mps2: 1.0,
+            max_decel_mps2: 2.0,
+            stop_decel_mps2: 1.5,
+            max_angular_accel_radps2: 2.0,
+            max_dt_s: 0.05,
+        }
+    }
+}
+
+/// `[loop]`: the control rate.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct LoopSection {
+    /// Control loop rate (Hz).
+    pub rate_hz: f64,
+}
+
+impl Default for LoopSection {
+    fn default() -> Self {
+        LoopSection { rate_hz: 100.0 }
+    }
+}
+
+/// `[joystick]`: the baseline interface used in comparisons.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct JoystickSection {
+    /// Deadzone as a fraction of full deflection, in `[0, 0.5]`.
+    pub deadzone: f64,
+    /// Gate shape, `"circle"` or `"square"`.
+    pub gate: Gate,
+}
+
+impl Default for JoystickSection {
+    fn default() -> Self {
+        JoystickSection {
+            deadzone: 0.05,
+            gate: Gate::Circle,
+        }
+    }
+}
+
+/// The whole `torso.toml`. Every section and key is optional and defaults to SPEC §6.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+#[allow(missing_docs)]
+pub struct DeviceConfig {
+    pub fsr: FsrSection,
+    pub imu: ImuSection,
+    pub mapping: MappingSection,
+    pub safety: SafetySection,
+    #[cfg_attr(feature = "serde", serde(rename = "loop"))]
+    pub control_loop: LoopSection,
+    pub joystick: JoystickSection,
+}
+
+/// The supervisor's limits in SI units (angles in radians).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct SafetyLimits {
+    pub arm_time_s: f64,
+    pub fsr_timeout_s: f64,
+    pub imu_timeout_s: f64,
+    pub fall_angle_rad: f64,
+    pub fall_rate_radps: f64,
+    pub max_accel_mps2: f64,
+    pub max_decel_mps2: f64,
+    pub stop_decel_mps2: f64,
+    pub max_angular_accel_radps2: f64,
+    pub max_dt_s: f64,
+}
+
+/// A validated device configuration in SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Device {
+    /// Sensor locations `s_i`.
+    pub locations: Channels,
+    /// The FSR divider.
+    pub divider: Divider,
+    /// Contact threshold on `Σ λ_i` (µS).
+    pub contact_threshold_us: f64,
+    /// How `θ_b` is read from the IMUs.
+    pub bend: BendGeometry,
+    /// The fixed thresholds of `P(θ_b)` (radians).
+    pub thresholds: Thresholds,
+    /// `θ_FM_d` (radians).
+    pub theta_fm_default: f64,
+    /// Parabola ratio `κ`.
+    pub kappa: f64,
+    /// `W_v^b`.
+    pub backward_weight: f64,
+    /// `v_m` (m/s).
+    pub v_max: f64,
+    /// `w_m` (rad/s).
+    pub w_max: f64,
+    /// Smoothing filter.
+    pub smoothing: SmoothingMode,
+    /// Smoothing time constant (s).
+    pub smoothing_tau_s: f64,
+    /// Supervisor limits.
+    pub safety: SafetyLimits,
+    /// Loop rate (Hz).
+    pub rate_hz: f64,
+    /// The joystick baseline with the same speed limits.
+    pub joystick: Joystick,
+}
+
+impl Device {
+    /// The number of FSR channels.
+    pub fn fsr_count(&self) -> usize {
+        self.locations.len()
+    }
+}
+
+impl DeviceConfig {
+    /// Checks every value and converts to SI. The first problem found is returned, naming its key.
+    pub fn validate(&self) -> Result<Device, ConfigError> {
+        let f = &self.fsr;
+        let n = f.locations.len();
+        if !(2..=MAX_FSRS).contains(&n) {
+            return Err(ConfigError {
+                key: "fsr.locations",
+                problem: Problem::Length {
+                    expected: "2 to 16 sensor locations",
+                    found: n,
+                },
+            });
+        }
+        increasing("fsr.locations", &f.locations, 1e-6)?;
+        positive("fsr.supply_voltage", f.supply_voltage)?;
+        positive("fsr.divider_resistor_ohm", f.divider_resistor_ohm)?;
+        positive("fsr.contact_threshold_us", f.contact_threshold_us)?;
+
+        let i = &self.imu;
+        check(
+            i.bend_sign == 1.0 || i.bend_sign == -1.0,
+            "imu.bend_sign",
+            "1.0 or -1.0",
+            i.bend_sign,
+        )?;
+
+        let m = &self.mapping;
+        let chain: [(&'static str, f64); 7] = [
+            ("mapping.theta_bst_deg", m.theta_bst_deg),
+            ("mapping.theta_bm_deg", m.theta_bm_deg),
+            ("mapping.theta_bt_deg", m.theta_bt_deg),
+            ("0", 0.0),
+            ("mapping.theta_ft_deg", m.theta_ft_deg),
+            ("mapping.theta_fm_default_deg", m.theta_fm_default_deg),
+            ("mapping.theta_fst_deg", m.theta_fst_deg),
+        ];
+        for (key, v) in chain {
+            check(
+                v.is_finite() && v.abs() < 90.0,
+                key,
+                "a finite angle in (-90, 90) degrees",
+                v,
+            )
+            .or_else(|e| if key == "0" { Ok(()) } else { Err(e) })?;
+        }
+        for w in chain.windows(2) {
+            let ((lo_key, lo), (hi_key, hi)) = (w[0], w[1]);
+            if !(hi > lo) {
+                // Name the key that is out of place: the upper one, unless it is the 0 anchor.
+                let (key, must_exceed, bound, found) = if hi_key == "0" {
+                    (lo_key, "0 (it must be negative)", 0.0, lo)
+                } else {
+                    (hi_key, lo_key, lo, hi)
+                };
+                return Err(ConfigError {
+                    key,
+                    problem: Problem::Order {
+                        must_exceed,
+                        bound,
+                        found,
+                    },
+                });
+            }
+        }
+        check(
+            m.parabola_ratio.is_finite() && m.parabola_ratio > 0.0 && m.parabola_ratio <= 1.0,
+            "mapping.parabola_ratio",
+            "a number in (0, 1]",
+            m.parabola_ratio,
+        )?;
+        check(
+            m.backward_weight.is_finite() && m.backward_weight >= -1.0 && m.backward_weight < 0.0,
+            "mapping.backward_weight",
+            "a number in [-1, 0)",
+            m.backward_weight,
+        )?;
+        check(
+            m.v_max_mps.is_finite() && m.v_max_mps > 0.0 && m.v_max_mps <= 4.2,
+            "mapping.v_max_mps",
+            "a speed in (0, 4.2] m/s (15 km/h, the ISO 7176 wheelchair limit)",
+            m.v_max_mps,
+        )?;
+        check(
+            m.w_max_radps.is_finite() && m.w_max_radps > 0.0 && m.w_max_radps <= 10.0,
+            "mapping.w_max_radps",
+            "a turn rate in (0, 10] rad/s",
+            m.w_max_radps,
+        )?;
+        positive("mapping.smoothing_tau_s", m.smoothing_tau_s)?;
+
+        let s = &self.safety;
+        check(
+            s.arm_time_s.is_finite() && s.arm_time_s >= 0.0,
+            "safety.arm_time_s",
+            "a finite number >= 0",
+            s.arm_time_s,
+        )?;
+        positive("safety.fsr_timeout_s", s.fsr_timeout_s)?;
+        positive("safety.imu_timeout_s", s.imu_timeout_s)?;
+        let bend_limit = m.theta_fst_deg.max(-m.theta_bst_deg);
+        check(
+            s.fall_angle_deg.is_finite()
+                && s.fall_angle_deg > bend_limit
+                && s.fall_angle_deg <= 180.0,
+            "safety.fall_angle_deg",
+            "an angle beyond both safety thresholds (theta_fst_deg and -theta_bst_deg) and <= 180",
+            s.fall_angle_deg,
+        )?;
+        positive("safety.fall_rate_deg_s", s.fall_rate_deg_s)?;
+        positive("safety.max_accel_mps2", s.max_accel_mps2)?;
+        positive("safety.max_decel_mps2", s.max_decel_mps2)?;
+        positive("safety.stop_decel_mps2", s.stop_decel_mps2)?;
+        check(
+            s.stop_decel_mps2 <= s.max_decel_mps2,
+            "safety.stop_decel_mps2",
+            "a deceleration no greater than safety.max_decel_mps2",
+            s.stop_decel_mps2,
+        )?;
+        positive(
+            "safety.max_angular_accel_radps2",
+            s.max_angular_accel_radps2,
+        )?;
+        positive("safety.max_dt_s", s.max_dt_s)?;
+
+        let l = &self.control_loop;
+        check(
+            l.rate_hz.is_finite() && l.rate_hz > 0.0 && l.rate_hz <= 2000.0,
+            "loop.rate_hz",
+            "a rate in (0, 2000] Hz",
+            l.rate_hz,
+        )?;
+        check(
+            s.max_dt_s >= 1.0 / l.rate_hz,
+            "safety.max_dt_s",
+            "at least one loop period (1 / loop.rate_hz), or every step would overrun",
+            s.max_dt_s,
+        )?;
+
+        let j = &self.joystick;
+        check(
+            j.deadzone.is_finite() && (0.0..=0.5).contains(&j.deadzone),
+            "joystick.deadzone",
+            "a fraction in [0, 0.5]",
+            j.deadzone,
+        )?;
+
+        Ok(Device {
+            locations: f.locations.clone(),
+            divider: Divider {
+                supply_voltage: f.supply_voltage,
+                resistor_ohm: f.divider_resistor_ohm,
+            },
+            contact_threshold_us: f.contact_threshold_us,
+            bend: BendGeometry {
+                axis: i.bend_axis,
+                sign: i.bend_sign,
+            },
+            thresholds: Thresholds {
+                ft: rad_from_deg(m.theta_ft_deg),
+                fst: rad_from_deg(m.theta_fst_deg),
+                bt: rad_from_deg(m.theta_bt_deg),
+                bm: rad_from_deg(m.theta_bm_deg),
+                bst: rad_from_deg(m.theta_bst_deg),
+            },
+            theta_fm_default: rad_from_deg(m.theta_fm_default_deg),
+            kappa: m.parabola_ratio,
+            backward_weight: m.backward_weight,
+            v_max: m.v_max_mps,
+            w_max: m.w_max_radps,
+            smoothing: m.smoothing,
+            smoothing_tau_s: m.smoothing_tau_s,
+            safety: SafetyLimits {
+                arm_time_s: s.arm_time_s,
+                fsr_timeout_s: s.fsr_timeout_s,
+                imu_timeout_s: s.imu_timeout_s,
+                fall_angle_rad: rad_from_deg(s.fall_angle_deg),
+                fall_rate_radps: rad_from_deg(s.fall_rate_deg_s),
+                max_accel_mps2: s.max_accel_mps2,
+                max_decel_mps2: s.max_decel_mps2,
+                stop_decel_mps2: s.stop_decel_mps2,
+                max_angular_accel_radps2: s.max_angular_accel_radps2,
+                max_dt_s: s.max_dt_s,
+            },
+            rate_hz: l.rate_hz,
+            joystick: Joystick {
+                deadzone: j.deadzone,
+                gate: j.gate,
+                v_max: m.v_max_mps,
+                w_max: m.w_max_radps,
+            },
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        let d = DeviceConfig::default().validate().unwrap();
+        assert_eq!(d.fsr_count(), 5);
+        assert!((d.thresholds.fst - 40f64.to_radians()).abs() < 1e-15);
+    }
+
+    fn err(c: &DeviceConfig) -> ConfigError {
+        c.validate().unwrap_err()
+    }
+
+    #[test]
+    fn out_of_order_thresholds_name_the_key() {
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_bm_deg = -2.0; // above theta_bt = -3
+        let e = err(&c);
+        assert_eq!(e.key, "mapping.theta_bt_deg");
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_fm_default_deg = 45.0;
+        assert_eq!(err(&c).key, "mapping.theta_fst_deg");
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_bt_deg = 1.0;
+        assert_eq!(err(&c).key, "mapping.theta_bt_deg");
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_ft_deg = 0.0;
+        assert_eq!(err(&c).key, "mapping.theta_ft_deg");
+    }
+
+    #[test]
+    fn every_threshold_order_violation_is_caught() {
+        // Swap each adjacent pair of the chain and expect a rejection.
+        let base = DeviceConfig::default();
+        for i in 0..5 {
+            let mut c = base.clone();
+            let mut vals = [
+                c.mapping.theta_bst_deg,
+                c.mapping.theta_bm_deg,
+                c.mapping.theta_bt_deg,
+                c.mapping.theta_ft_deg,
+                c.mapping.theta_fm_default_deg,
+                c.mapping.theta_fst_deg,
+            ];
+            vals.swap(i, i + 1);
+            c.mapping.theta_bst_deg = vals[0];
+            c.mapping.theta_bm_deg = vals[1];
+            c.mapping.theta_bt_deg = vals[2];
+            c.mapping.theta_ft_deg = vals[3];
+            c.mapping.theta_fm_default_deg = vals[4];
+            c.mapping.theta_fst_deg = vals[5];
+            assert!(c.validate().is_err(), "swap {i}");
+        }
+    }
+
+    #[test]
+    fn locations_must_increase_and_mirrored_is_named() {
+        let mut c = DeviceConfig::default();
+        c.fsr.locations = Channels::from_slice(&[1.0, 0.5, 0.0, -0.5, -1.0]).unwrap();
+        assert_eq!(err(&c).problem, Problem::Mirrored);
+        c.fsr.locations = Channels::from_slice(&[-1.0, 0.5, 0.5, 1.0]).unwrap();
+        assert!(matches!(
+            err(&c).problem,
+            Problem::NotIncreasing { index: 2, .. }
+        ));
+        c.fsr.locations = Channels::from_slice(&[0.0]).unwrap();
+        assert!(matches!(err(&c).problem, Problem::Length { found: 1, .. }));
+    }
+
+    #[test]
+    fn range_checks_name_their_keys() {
+        type Case = (&'static str, fn(&mut DeviceConfig));
+        let cases: [Case; 8] = [
+            ("mapping.parabola_ratio", |c| c.mapping.parabola_ratio = 1.5),
+            ("mapping.backward_weight", |c| {
+                c.mapping.backward_weight = 0.2
+            }),
+            ("mapping.v_max_mps", |c| c.mapping.v_max_mps = f64::NAN),
+            ("imu.bend_sign", |c| c.imu.bend_sign = 0.5),
+            ("fsr.contact_threshold_us", |c| {
+                c.fsr.contact_threshold_us = 0.0
+            }),
+            ("safety.stop_decel_mps2", |c| c.safety.stop_decel_mps2 = 3.0),
+            ("safety.fall_angle_deg", |c| c.safety.fall_angle_deg = 30.0),
+            ("safety.max_dt_s", |c| c.safety.max_dt_s = 0.001),
+        ];
+        for (key, f) in cases {
+            let mut c = DeviceConfig::default();
+            f(&mut c);
+            assert_eq!(err(&c).key, key);
+        }
+    }
+}

@@ -1,0 +1,257 @@
+//! A rider's calibration profile (`profiles/NAME.toml`, SPEC §2 and §6): the file type and
+//! [`ProfileFile::validate`], which checks it against the device and fits `k_FM(δ)`.
+
+use crate::config::{ConfigError, Device, Problem, check, increasing, positive};
+use crate::posture::PostureMaximum;
+use crate::{Channels, rad_from_deg};
+
+/// Smallest separation between neighbouring posture centres of pressure `δ_j` (in sensor
+/// coordinates) for a profile to be accepted: closer postures cannot be told apart reliably.
+pub const MIN_POSTURE_SEPARATION: f64 = 0.05;
+
+/// The `[calibration]` table of a profile file.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct CalibrationSection {
+    /// Neutral conductance offsets `G0_i` (µS), one per FSR.
+    pub fsr_offsets_us: Channels,
+    /// Neutral bending offset `θ_b0` (degrees).
+    pub theta_b_offset_deg: f64,
+    /// Sensor weights `α_i`, one per FSR.
+    pub alpha: Channels,
+    /// Mean COP of the postures SC, TR, BF, TL, SCC.
+    pub delta_postures: Channels,
+    /// Classification points `β_1..β_4`.
+    pub beta: Channels,
+    /// `k_FM_j = θ_FM_j / θ_FM_d` for the five postures.
+    pub k_fm: Channels,
+    /// When the profile was made (RFC 3339 text), if known.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub created: Option<heapless::String<64>>,
+}
+
+/// A whole profile file.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct ProfileFile {
+    /// The calibration values.
+    pub calibration: CalibrationSection,
+}
+
+impl ProfileFile {
+    /// The example profile of SPEC §6 for `n` sensors (zero offsets, unit weights).
+    pub fn neutral(n: usize) -> Self {
+        let fill = |v: f64| {
+            let mut c = Channels::new();
+            for _ in 0..n.min(crate::MAX_FSRS) {
+                let _ = c.push(v);
+            }
+            c
+        };
+        let from = |s: &[f64]| Channels::from_slice(s).unwrap_or_default();
+        ProfileFile {
+            calibration: CalibrationSection {
+                fsr_offsets_us: fill(0.0),
+                theta_b_offset_deg: 0.0,
+                alpha: fill(1.0),
+                delta_postures: from(&[-0.8, -0.4, 0.0, 0.4, 0.8]),
+                beta: from(&[-0.6, -0.2, 0.2, 0.6]),
+                k_fm: from(&[0.6, 0.8, 1.0, 0.8, 0.6]),
+                created: None,
+            },
+        }
+    }
+}
+
+/// A validated profile in SI units, ready for the mapping.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    /// `G0_i` (µS).
+    pub fsr_offsets_us: Channels,
+    /// `θ_b0` (radians).
+    pub theta_b_offset: f64,
+    /// `α_i`.
+    pub alpha: Channels,
+    /// `δ_1..δ_5`.
+    pub delta_postures: [f64; 5],
+    /// `β_1..β_4`.
+    pub beta: [f64; 4],
+    /// `k_FM_1..k_FM_5`.
+    pub k_fm: [f64; 5],
+    /// The fitted `θ_FM(δ)`.
+    pub posture_max: PostureMaximum,
+}
+
+fn exact<const K: usize>(
+    key: &'static str,
+    expected: &'static str,
+    v: &Channels,
+) -> Result<[f64; K], ConfigError> {
+    <[f64; K]>::try_from(v.as_slice()).map_err(|_| ConfigError {
+        key,
+        problem: Problem::Length {
+            expected,
+            found: v.len(),
+        },
+    })
+}
+
+fn per_sensor(key: &'static str, v: &Channels, n: usize) -> Result<(), ConfigError> {
+    if v.len() == n {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            key,
+            problem: Problem::Length {
+                expected: "one value per FSR (as many as fsr.locations)",
+                found: v.len(),
+            },
+        })
+    }
+}
+
+impl ProfileFile {
+    /// Checks the profile against `device` (SPEC §2 validation) and fits `k_FM(δ)`.
+    pub fn validate(&self, device: &Device) -> Result<Profile, ConfigError> {
+        let c = &self.calibration;
+        let n = device.fsr_count();
+        per_sensor("calibration.fsr_offsets_us", &c.fsr_offsets_us, n)?;
+        for &g in &c.fsr_offsets_us {
+            check(
+                g.is_finite() && g >= 0.0,
+                "calibration.fsr_offsets_us",
+                "finite conductances >= 0 µS",
+                g,
+            )?;
+        }
+        check(
+            c.theta_b_offset_deg.is_finite() && c.theta_b_offset_deg.abs() < 45.0,
+            "calibration.theta_b_offset_deg",
+            "a finite angle in (-45, 45) degrees",
+            c.theta_b_offset_deg,
+        )?;
+        per_sensor("calibration.alpha", &c.alpha, n)?;
+        for &a in &c.alpha {
+            positive("calibration.alpha", a)?;
+        }
+        let delta: [f64; 5] = exact("calibration.delta_postures", "5 values", &c.delta_postures)?;
+        increasing("calibration.delta_postures", &delta, MIN_POSTURE_SEPARATION)?;
+        let (s_min, s_max) = (device.locations[0], device.locations[n - 1]);
+        for d in delta {
+            check(
+                d >= s_min && d <= s_max,
+                "calibration.delta_postures",
+                "values inside the sensor span [min, max] of fsr.locations",
+                d,
+            )?;
+        }
+        let beta: [f64; 4] = exact("calibration.beta", "4 values", &c.beta)?;
+        increasing("calibration.beta", &beta, 1e-6)?;
+        let k_fm: [f64; 5] = exact("calibration.k_fm", "5 values", &c.k_fm)?;
+        let t = &device.thresholds;
+        for k in k_fm {
+            let theta = k * device.theta_fm_default;
+            check(
+                k.is_finite() && theta > t.ft && theta < t.fst,
+                "calibration.k_fm",
+                "gains with theta_ft < k_fm * theta_fm_default < theta_fst",
+                k,
+            )?;
+        }
+        let posture_max =
+            PostureMaximum::fit(&delta, &k_fm, device.theta_fm_default).ok_or(ConfigError {
+                key: "calibration.k_fm",
+                problem: Problem::Singular,
+            })?;
+        Ok(Profile {
+            fsr_offsets_us: c.fsr_offsets_us.clone(),
+            theta_b_offset: rad_from_deg(c.theta_b_offset_deg),
+            alpha: c.alpha.clone(),
+            delta_postures: delta,
+            beta,
+            k_fm,
+            posture_max,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::DeviceConfig;
+
+    fn device() -> Device {
+        DeviceConfig::default().validate().unwrap()
+    }
+
+    #[test]
+    fn neutral_profile_is_valid() {
+        let p = ProfileFile::neutral(5).validate(&device()).unwrap();
+        assert_eq!(p.beta, [-0.6, -0.2, 0.2, 0.6]);
+    }
+
+    #[test]
+    fn wrong_lengths_name_the_key() {
+        let mut f = ProfileFile::neutral(5);
+        f.calibration.alpha.pop();
+        assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.alpha");
+        let mut f = ProfileFile::neutral(5);
+        let _ = f.calibration.beta.push(0.9);
+        assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.beta");
+        let f = ProfileFile::neutral(4);
+        assert_eq!(
+            f.validate(&device()).unwrap_err().key,
+            "calibration.fsr_offsets_us"
+        );
+    }
+
+    #[test]
+    fn non_monotone_beta_and_mirrored_postures() {
+        let mut f = ProfileFile::neutral(5);
+        f.calibration.beta = Channels::from_slice(&[-0.6, 0.2, -0.2, 0.6]).unwrap();
+        let e = f.validate(&device()).unwrap_err();
+        assert_eq!(e.key, "calibration.beta");
+        assert!(matches!(e.problem, Problem::NotIncreasing { index: 2, .. }));
+        let mut f = ProfileFile::neutral(5);
+        f.calibration.delta_postures = Channels::from_slice(&[0.8, 0.4, 0.0, -0.4, -0.8]).unwrap();
+        assert_eq!(
+            f.validate(&device()).unwrap_err().problem,
+            Problem::Mirrored
+        );
+    }
+
+    #[test]
+    fn postures_too_close_are_rejected() {
+        let mut f = ProfileFile::neutral(5);
+        f.calibration.delta_postures = Channels::from_slice(&[-0.8, -0.4, 0.0, 0.02, 0.8]).unwrap();
+        let e = f.validate(&device()).unwrap_err();
+        assert!(matches!(e.problem, Problem::NotIncreasing { index: 3, .. }));
+    }
+
+    #[test]
+    fn k_fm_must_keep_theta_fm_between_thresholds() {
+        let mut f = ProfileFile::neutral(5);
+        f.calibration.k_fm = Channels::from_slice(&[0.1, 0.8, 1.0, 0.8, 0.6]).unwrap();
+        assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.k_fm");
+        f.calibration.k_fm = Channels::from_slice(&[0.6, 0.8, 1.7, 0.8, 0.6]).unwrap();
+        assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.k_fm");
+    }
+
+    #[test]
+    fn bad_numbers_are_rejected() {
+        let mut f = ProfileFile::neutral(5);
+        f.calibration.alpha[1] = 0.0;
+        assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.alpha");
+        let mut f = ProfileFile::neutral(5);
+        f.calibration.fsr_offsets_us[0] = f64::NAN;
+        assert_eq!(
+            f.validate(&device()).unwrap_err().key,
+            "calibration.fsr_offsets_us"
+        );
+    }
+}

@@ -1,0 +1,218 @@
+//! Shared plotting for torso's figures: one bundled font (DejaVu Sans, so text renders the same
+//! on a Jetson and a laptop without fontconfig), SVG or PNG chosen by the output file's
+//! extension, and a small paper style.
+//!
+//! A figure implements [`Figure`] once, generically over the plotters backend, and [`save`]
+//! writes it to `.svg` or `.png`. Output is written to a temporary file beside the target and
+//! renamed, so a failed plot never leaves a half-written file over a good one.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+/// The bundled font (DejaVu Sans, Bitstream Vera licence: see `fonts/LICENSE-DejaVu.txt`).
+const FONT: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
+
+/// The font family name figures should use.
+pub const FAMILY: &str = "sans-serif";
+
+/// Errors while writing a figure.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The output path has no `.svg` or `.png` extension.
+    #[error("{path}: expected an output file ending in .svg or .png")]
+    Extension {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// Drawing failed inside plotters.
+    #[error("{path}: drawing failed: {message}")]
+    Draw {
+        /// The output path.
+        path: PathBuf,
+        /// plotters' message.
+        message: String,
+    },
+    /// Writing or renaming the file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The output path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+/// A drawing error from plotters, type-erased so figures can use `?` on any backend.
+pub type DrawResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+/// A figure that can draw itself on any plotters backend.
+pub trait Figure {
+    /// Size in pixels (width, height). SVG uses the same units.
+    fn size(&self) -> (u32, u32) {
+        (1000, 500)
+    }
+
+    /// Draws the whole figure on `root` (already filled white).
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Registers the bundled font with plotters (idempotent).
+pub fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bundled font is known to parse; if it ever did not, text would be missing
+        // but plotting would still report its own error when drawing text.
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).ok();
+        plotters::style::register_font(FAMILY, FontStyle::Bold, FONT).ok();
+    });
+}
+
+fn draw_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes `fig` to `path` as SVG or PNG, by the extension (case-insensitive).
+pub fn save<F: Figure>(fig: &F, path: &Path) -> Result<(), PlotError> {
+    register_fonts();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let tmp = tmp_path(path);
+    let (w, h) = fig.size();
+    let result = match ext.as_deref() {
+        Some("svg") => {
+            let root = SVGBackend::new(&tmp, (w, h)).into_drawing_area();
+            render(fig, &root, path)
+        }
+        Some("png") => {
+            let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+            render(fig, &root, path)
+        }
+        _ => {
+            return Err(PlotError::Extension {
+                path: path.to_path_buf(),
+            });
+        }
+    };
+    if let Err(e) = result {
+        std::fs::remove_file(&tmp).ok();
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).map_err(|source| {
+        std::fs::remove_file(&tmp).ok();
+        PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
+fn render<F: Figure, DB: DrawingBackend>(
+    fig: &F,
+    root: &DrawingArea<DB, Shift>,
+    path: &Path,
+) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+    fig.draw(root).map_err(|e| draw_err(path, e))?;
+    root.present().map_err(|e| draw_err(path, e))
+}
+
+/// A temporary path next to `path` with the same extension (plotters picks the format from
+/// the backend, but image encoders look at the extension).
+fn tmp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()))
+}
+
+/// The paper style: text sizes and a colour cycle that survives greyscale printing.
+pub mod style {
+    use plotters::prelude::*;
+
+    /// Title font size (px).
+    pub const TITLE: u32 = 22;
+    /// Axis label font size (px).
+    pub const LABEL: u32 = 18;
+    /// Tick label font size (px).
+    pub const TICK: u32 = 14;
+
+    /// Colour-blind-safe series colours (Okabe–Ito).
+    pub const SERIES: [RGBColor; 6] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+    ];
+
+    /// The series colour for index `i` (cycling).
+    pub fn series(i: usize) -> RGBColor {
+        SERIES[i % SERIES.len()]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Line;
+    impl Figure for Line {
+        fn size(&self) -> (u32, u32) {
+            (300, 200)
+        }
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+        where
+            DB::ErrorType: 'static,
+        {
+            let mut chart = ChartBuilder::on(root)
+                .caption("unit line", (FAMILY, style::TITLE))
+                .x_label_area_size(30)
+                .y_label_area_size(30)
+                .build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
+            chart.configure_mesh().x_desc("x label").draw()?;
+            chart.draw_series(LineSeries::new([(0.0, 0.0), (1.0, 1.0)], &BLACK))?;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn svg_has_text_and_png_has_png_magic() {
+        let dir = tempfile::tempdir().unwrap();
+        let svg = dir.path().join("a.svg");
+        save(&Line, &svg).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("unit line") && text.contains("x label"));
+        let png = dir.path().join("a.PNG");
+        save(&Line, &png).unwrap();
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        // No temporary files left behind.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    #[test]
+    fn unknown_extension_is_refused_and_writes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.pdf");
+        assert!(matches!(save(&Line, &p), Err(PlotError::Extension { .. })));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}

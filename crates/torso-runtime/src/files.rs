@@ -1,0 +1,259 @@
+//! Loading and saving the configuration and profile files.
+//!
+//! Every error names the file; parse errors carry the TOML parser's line, column and key;
+//! validation errors name the dotted key and what was expected. Profiles are saved atomically:
+//! written to a temporary file in the same directory, synced, then renamed over the target.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use torso_core::config::{ConfigError, Device, DeviceConfig};
+use torso_core::profile::{Profile, ProfileFile};
+
+/// A problem with a configuration or profile file.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML, has an unknown key or a value of the wrong type.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's explanation (with line, column and key).
+        message: String,
+    },
+    /// A value is out of range or inconsistent.
+    #[error("{path}: {source}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Which key and what was expected.
+        source: ConfigError,
+    },
+}
+
+/// A device configuration as read from a file (or the built-in defaults).
+#[derive(Debug, Clone)]
+pub struct LoadedConfig {
+    /// The file's values (defaults filled in).
+    pub file: DeviceConfig,
+    /// The validated SI parameters.
+    pub device: Device,
+    /// Where it came from (`None` for the built-in defaults).
+    pub path: Option<PathBuf>,
+}
+
+fn read(path: &Path) -> Result<String, FileError> {
+    std::fs::read_to_string(path).map_err(|source| FileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn parse<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, FileError> {
+    toml::from_str(text).map_err(|e| FileError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Reads and validates a `torso.toml`; `None` gives the built-in defaults of SPEC §6.
+pub fn load_config(path: Option<&Path>) -> Result<LoadedConfig, FileError> {
+    let Some(path) = path else {
+        let file = DeviceConfig::default();
+        let device = file.validate().map_err(|source| FileError::Invalid {
+            path: PathBuf::from("<built-in defaults>"),
+            source,
+        })?;
+        return Ok(LoadedConfig {
+            file,
+            device,
+            path: None,
+        });
+    };
+    let file: DeviceConfig = parse(path, &read(path)?)?;
+    let device = file.validate().map_err(|source| FileError::Invalid {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(LoadedConfig {
+        file,
+        device,
+        path: Some(path.to_path_buf()),
+    })
+}
+
+/// Reads and validates a rider profile against `device`; `None` gives the example profile of
+/// SPEC §6 (zero offsets, unit weights) for the device's sensor count.
+pub fn load_profile(path: Option<&Path>, device: &Device) -> Result<Profile, FileError> {
+    let (file, shown) = match path {
+        Some(p) => (parse::<ProfileFile>(p, &read(p)?)?, p.to_path_buf()),
+        None => (
+            ProfileFile::neutral(device.fsr_count()),
+            PathBuf::from("<built-in example profile>"),
+        ),
+    };
+    file.validate(device).map_err(|source| FileError::Invalid {
+        path: shown,
+        source,
+    })
+}
+
+/// Writes `profile` to `path` atomically (temporary file in the same directory, fsync,
+/// rename). An existing file at `path` is replaced only once the new one is complete.
+pub fn save_profile(path: &Path, profile: &ProfileFile) -> Result<(), FileError> {
+    let io = |source| FileError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let text = toml::to_string(profile).map_err(|e| FileError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "profile.toml".into());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(b"# torso rider profile\n")?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        std::fs::remove_file(&tmp).ok();
+        return Err(io(e));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML};
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn default_text_parses_to_the_built_in_defaults() {
+        let parsed: DeviceConfig = toml::from_str(DEFAULT_CONFIG_TOML).unwrap();
+        assert_eq!(parsed, DeviceConfig::default());
+        let profile: ProfileFile = toml::from_str(EXAMPLE_PROFILE_TOML).unwrap();
+        assert_eq!(profile, ProfileFile::neutral(5));
+    }
+
+    #[test]
+    fn partial_file_takes_defaults_for_the_rest() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(dir.path(), "t.toml", "[mapping]\nv_max_mps = 0.5\n");
+        let c = load_config(Some(&p)).unwrap();
+        assert_eq!(c.device.v_max, 0.5);
+        assert_eq!(c.file.safety, DeviceConfig::default().safety);
+    }
+
+    #[test]
+    fn unknown_key_names_file_and_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(dir.path(), "t.toml", "[mapping]\ntheta_ft_dge = 3.0\n");
+        let msg = load_config(Some(&p)).unwrap_err().to_string();
+        assert!(msg.contains("t.toml"), "{msg}");
+        assert!(msg.contains("theta_ft_dge"), "{msg}");
+        assert!(
+            msg.contains("theta_ft_deg"),
+            "expected the valid keys: {msg}"
+        );
+    }
+
+    #[test]
+    fn wrong_type_names_the_key_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(dir.path(), "t.toml", "[safety]\narm_time_s = \"soon\"\n");
+        let msg = load_config(Some(&p)).unwrap_err().to_string();
+        assert!(
+            msg.contains("arm_time_s") && msg.contains("line 2"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn invalid_value_names_file_key_and_expectation() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(
+            dir.path(),
+            "bad.toml",
+            "[mapping]\ntheta_fm_default_deg = 50.0\n",
+        );
+        let msg = load_config(Some(&p)).unwrap_err().to_string();
+        assert!(msg.contains("bad.toml"), "{msg}");
+        assert!(msg.contains("mapping.theta_fst_deg"), "{msg}");
+        assert!(msg.contains("greater than"), "{msg}");
+    }
+
+    #[test]
+    fn missing_file_is_named() {
+        let msg = load_config(Some(Path::new("/nonexistent/torso.toml")))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("/nonexistent/torso.toml"), "{msg}");
+    }
+
+    #[test]
+    fn profile_round_trips_through_atomic_save() {
+        let dir = tempfile::tempdir().unwrap();
+        let device = load_config(None).unwrap().device;
+        let mut file = ProfileFile::neutral(5);
+        file.calibration.alpha[2] = 1.25;
+        file.calibration.created = Some("2026-12-13T12:00:00Z".try_into().unwrap());
+        let p = dir.path().join("rider.toml");
+        save_profile(&p, &file).unwrap();
+        let back = load_profile(Some(&p), &device).unwrap();
+        assert_eq!(back.alpha[2], 1.25);
+        let reread: ProfileFile = toml::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+        assert_eq!(reread, file);
+        // Only the profile itself remains (no temporary file).
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn failed_save_names_the_file_and_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("missing-dir").join("rider.toml");
+        let msg = save_profile(&target, &ProfileFile::neutral(5))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("missing-dir/rider.toml"), "{msg}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn invalid_profile_names_file_and_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let device = load_config(None).unwrap().device;
+        let text = EXAMPLE_PROFILE_TOML.replace(
+            "beta = [-0.6, -0.2, 0.2, 0.6]",
+            "beta = [-0.6, 0.2, -0.2, 0.6]",
+        );
+        let p = write(dir.path(), "r.toml", &text);
+        let msg = load_profile(Some(&p), &device).unwrap_err().to_string();
+        assert!(
+            msg.contains("r.toml") && msg.contains("calibration.beta"),
+            "{msg}"
+        );
+    }
+}

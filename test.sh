@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Runs every check CI runs, in order: formatting, lints, all tests, the no_std core build.
+# Works on a fresh machine with only the Rust toolchain: it installs nothing else yet.
+set -euo pipefail
+cd "$(dirname "$0")"
+export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (all targets, warnings are errors)"
+cargo clippy --workspace --all-targets --locked -- -D warnings
+
+step "cargo test (workspace)"
+cargo test --workspace --locked
+
+step "torso-core without default features (no_std, no serde)"
+cargo build -p torso-core --no-default-features --locked
