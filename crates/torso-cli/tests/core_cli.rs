@@ -1,0 +1,161 @@
+//! End-to-end tests of `torso config`, `torso map`, `torso plot velocity-space` and
+//! `torso bench`, running the real binary as a user would.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+fn torso(args: &[&str], stdin: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_torso"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn write(dir: &Path, name: &str, body: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn config_default_passes_its_own_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = torso(&["config", "default"], "");
+    assert!(out.status.success());
+    let cfg = write(dir.path(), "torso.toml", &text(&out.stdout));
+    let prof = torso(&["config", "default", "--profile"], "");
+    let prof = write(dir.path(), "rider.toml", &text(&prof.stdout));
+    let check = torso(&["config", "check", &cfg, "--profile", &prof], "");
+    assert!(check.status.success(), "{}", text(&check.stderr));
+    assert!(text(&check.stdout).contains("valid"));
+}
+
+#[test]
+fn config_check_names_file_key_and_expectation() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(
+        dir.path(),
+        "bad.toml",
+        "[mapping]\ntheta_bm_deg = -25.0\n", // below theta_bst = -20
+    );
+    let out = torso(&["config", "check", &cfg], "");
+    assert!(!out.status.success());
+    let err = text(&out.stderr);
+    assert!(err.contains("bad.toml"), "{err}");
+    assert!(err.contains("mapping.theta_bm_deg"), "{err}");
+    assert!(err.contains("greater than"), "{err}");
+
+    let cfg = write(dir.path(), "typo.toml", "[safty]\narm_time_s = 1.0\n");
+    let err = text(&torso(&["config", "check", &cfg], "").stderr);
+    assert!(err.contains("typo.toml") && err.contains("safty"), "{err}");
+}
+
+#[test]
+fn map_follows_the_spec_on_known_inputs() {
+    let input = concat!(
+        "{\"theta_b_deg\": 30.0, \"lambda_us\": [0, 0, 50, 0, 0]}\n",
+        "{\"theta_b_deg\": 30.0, \"lambda_us\": [50, 0, 0, 0, 0]}\n",
+        "{\"theta_b_deg\": -15.0, \"lambda_us\": [0, 0, 50, 0, 0]}\n",
+        "{\"theta_b_deg\": 30.0, \"lambda_us\": [1, 1, 1, 1, 0.5]}\n",
+        "{\"theta_b_deg\": 45.0, \"lambda_us\": [0, 0, 50, 0, 0]}\n",
+        "{\"theta_b_deg\": 1.0, \"lambda_us\": [0, 0, 50, 0, 0]}\n",
+    );
+    let out = torso(&["map"], input);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let rows: Vec<serde_json::Value> = text(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 6);
+    // Forward posture, saturated: v = v_max.
+    assert_eq!(rows[0]["v"], 1.0);
+    assert_eq!(rows[0]["w"], 0.0);
+    assert_eq!(rows[0]["delta"], 0.0);
+    // Leftmost sensor: spin clockwise.
+    assert_eq!(rows[1]["w"], -1.0);
+    assert_eq!(rows[1]["v"], 0.0);
+    // Backward saturated: v = -0.8 v_max, no turn.
+    assert!((rows[2]["v"].as_f64().unwrap() + 0.8).abs() < 1e-12);
+    assert_eq!(rows[2]["w"], 0.0);
+    // Σλ = 4.5 < 5: no contact.
+    assert!(rows[3]["delta"].is_null());
+    assert_eq!(rows[3]["contact"], false);
+    assert_eq!(rows[3]["v"], 0.0);
+    // Over-bend.
+    assert_eq!(rows[4]["over_bend"], true);
+    assert_eq!(rows[4]["p"], 0.0);
+    // Dead zone.
+    assert_eq!(rows[5]["p"], 0.0);
+    assert_eq!(rows[5]["contact"], true);
+}
+
+#[test]
+fn map_malformed_line_names_the_line_and_fails() {
+    let input = "{\"theta_b_deg\": 1.0, \"lambda_us\": [0, 0, 0, 0, 0]}\n\
+                 {\"theta_b_deg\": \"x\", \"lambda_us\": [0, 0, 0, 0, 0]}\n";
+    let out = torso(&["map"], input);
+    assert!(!out.status.success());
+    assert!(
+        text(&out.stderr).contains("line 2"),
+        "{}",
+        text(&out.stderr)
+    );
+    // The good first line was still answered.
+    assert_eq!(text(&out.stdout).lines().count(), 1);
+
+    let out = torso(&["map"], "{\"theta_b_deg\": 1.0, \"lambda_us\": [0, 0]}\n");
+    assert!(!out.status.success());
+    let err = text(&out.stderr);
+    assert!(err.contains("line 1") && err.contains("lambda_us"), "{err}");
+}
+
+#[test]
+fn plot_writes_svg_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["vs.svg", "vs.png"] {
+        let p = dir.path().join(name);
+        let out = torso(
+            &["plot", "velocity-space", "--out", &p.to_string_lossy()],
+            "",
+        );
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let bytes = std::fs::read(&p).unwrap();
+        if name.ends_with(".svg") {
+            let s = String::from_utf8(bytes).unwrap();
+            assert!(s.contains("Joystick") && s.contains("Torso control"));
+        } else {
+            assert_eq!(&bytes[..4], b"\x89PNG");
+        }
+    }
+    let bad = dir.path().join("vs.jpg");
+    let out = torso(
+        &["plot", "velocity-space", "--out", &bad.to_string_lossy()],
+        "",
+    );
+    assert!(!out.status.success());
+    assert!(!bad.exists());
+}
+
+#[test]
+fn bench_reports_json() {
+    let out = torso(&["bench", "--format", "json"], "");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(text(&out.stdout).trim()).unwrap();
+    assert_eq!(v["steps"], 1_000_000);
+    assert!(v["map_step_ns"].as_f64().unwrap() > 0.0);
+}
