@@ -249,6 +249,8 @@ pub struct SafetySection {
     pub stop_decel_mps2: f64,
     pub max_angular_accel_radps2: f64,
     pub max_dt_s: f64,
+    /// SAF-10: this many overruns in a row trigger SAF-4.
+    pub max_consecutive_overruns: u32,
 }
 
 impl Default for SafetySection {
@@ -264,6 +266,7 @@ impl Default for SafetySection {
             stop_decel_mps2: 1.5,
             max_angular_accel_radps2: 2.0,
             max_dt_s: 0.05,
+            max_consecutive_overruns: 3,
         }
     }
 }
@@ -332,6 +335,7 @@ pub struct SafetyLimits {
     pub stop_decel_mps2: f64,
     pub max_angular_accel_radps2: f64,
     pub max_dt_s: f64,
+    pub max_consecutive_overruns: u32,
 }
 
 /// A validated device configuration in SI units.
@@ -500,6 +504,12 @@ impl DeviceConfig {
             s.max_angular_accel_radps2,
         )?;
         positive("safety.max_dt_s", s.max_dt_s)?;
+        check(
+            (1..=1000).contains(&s.max_consecutive_overruns),
+            "safety.max_consecutive_overruns",
+            "a whole number from 1 to 1000",
+            f64::from(s.max_consecutive_overruns),
+        )?;
 
         let l = &self.control_loop;
         check(
@@ -559,6 +569,7 @@ impl DeviceConfig {
                 stop_decel_mps2: s.stop_decel_mps2,
                 max_angular_accel_radps2: s.max_angular_accel_radps2,
                 max_dt_s: s.max_dt_s,
+                max_consecutive_overruns: s.max_consecutive_overruns,
             },
             rate_hz: l.rate_hz,
             joystick: Joystick {

@@ -38,15 +38,20 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bend;
+pub mod calibration;
 pub mod config;
+pub mod controller;
 pub mod cop;
 pub mod fsr;
+pub mod gesture;
 pub mod joystick;
 pub mod magnitude;
 pub mod mapping;
 pub mod posture;
 pub mod profile;
 pub mod smoothing;
+pub mod supervisor;
+pub mod timing;
 pub mod weights;
 
 /// Largest number of FSR channels any configuration may declare.

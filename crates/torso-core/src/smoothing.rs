@@ -19,6 +19,9 @@ pub enum SmoothingMode {
     None,
 }
 
+/// Below this distance (m/s or rad/s) the EMA output snaps to its input.
+pub const SNAP: f64 = 1e-6;
+
 /// Weight of the newest sample in the two-tap FIR.
 pub const FIR_NEW_WEIGHT: f64 = 0.1;
 
@@ -63,6 +66,11 @@ impl Smoother {
                 let a = 1.0 - libm::exp(-dt_s / self.tau_s);
                 for k in 0..2 {
                     self.out[k] += a * (input[k] - self.out[k]);
+                    // An EMA only approaches its input; snap the last micro-step so a stop
+                    // ends at exactly zero and the device can be seen to be at rest.
+                    if libm::fabs(input[k] - self.out[k]) < SNAP {
+                        self.out[k] = input[k];
+                    }
                 }
             }
         }
@@ -121,6 +129,20 @@ mod tests {
         assert!((s.step(0.5, 0.0, 0.01).0 - 0.95).abs() < 1e-15);
         // Rate-dependent by construction: dt does not enter.
         assert!((s.step(0.5, 0.0, 1.0).0 - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn ema_reaches_zero_exactly() {
+        let mut s = Smoother::new(SmoothingMode::Ema, 0.0949);
+        s.reset_to(1.0, -1.0);
+        let mut n = 0;
+        while s.output() != (0.0, 0.0) {
+            s.step(0.0, 0.0, 0.01);
+            n += 1;
+            assert!(n < 1000, "never reached zero: {:?}", s.output());
+        }
+        // ln(1e6)/ln(1/0.9) ≈ 131 steps.
+        assert!((125..140).contains(&n), "{n}");
     }
 
     #[test]

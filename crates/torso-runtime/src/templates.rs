@@ -46,6 +46,7 @@ max_decel_mps2 = 2.0             # SAF-9: linear deceleration limit
 stop_decel_mps2 = 1.5            # SAF-9: deceleration of a controlled stop (<= max_decel)
 max_angular_accel_radps2 = 2.0   # SAF-9: angular acceleration limit
 max_dt_s = 0.05                  # SAF-10: a step longer than this is an overrun
+max_consecutive_overruns = 3     # SAF-10: this many overruns in a row -> SAF-4 (stale)
 
 [loop]
 rate_hz = 100.0                  # control rate (Hz)

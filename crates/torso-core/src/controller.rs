@@ -1,0 +1,509 @@
+//! The controller: calibration, mapping, smoothing and the supervisor composed into one
+//! `step(&inputs, t) -> Output`. This is the one code path the device, the replay tool and the
+//! simulators all drive, so faults injected in tests go through exactly what the device runs.
+//!
+//! Each step takes the newest sample of each source (`None` when a source has nothing new, so
+//! staleness is visible) and the button, e-stop and reset levels; time is the caller's
+//! timestamp (any origin). The output carries the command and every internal for logging and
+//! display.
+
+use crate::bend::Quat;
+use crate::calibration::{Cue, DirectionCalibration, NeutralCalibration, Rejection};
+use crate::config::{ConfigError, Device};
+use crate::cop::{Contact, centre_of_pressure};
+use crate::fsr::{Reading, offset_corrected};
+use crate::gesture::{Gesture, GestureDetector};
+use crate::mapping::Mapping;
+use crate::profile::{CalibrationSection, ProfileFile};
+use crate::smoothing::Smoother;
+use crate::supervisor::{Conditions, Rule, State, Supervisor};
+use crate::timing::StepClock;
+use crate::{Channels, MAX_FSRS, deg_from_rad};
+
+/// Quaternions whose norm is off by more than this fraction are implausible (SAF-5).
+pub const QUATERNION_NORM_TOLERANCE: f64 = 0.1;
+
+/// One step's inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs<'a> {
+    /// A new FSR sample (divider voltages, one per channel), or `None`.
+    pub fsr_volts: Option<&'a [f64]>,
+    /// A new bar IMU orientation, or `None`.
+    pub bar: Option<Quat>,
+    /// A new base IMU orientation, or `None`.
+    pub base: Option<Quat>,
+    /// The onboard button is pressed.
+    pub button: bool,
+    /// The e-stop input is active (SAF-7).
+    pub estop: bool,
+    /// The reset input is active (SAF-8 acts on its rising edge).
+    pub reset: bool,
+}
+
+/// Which calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CalibrationKind {
+    /// Neutral offsets (long press).
+    Neutral,
+    /// Directions: `α`, `δ_j`, `β`, `k_FM` (double press).
+    Direction,
+}
+
+impl CalibrationKind {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            CalibrationKind::Neutral => "neutral",
+            CalibrationKind::Direction => "direction",
+        }
+    }
+}
+
+/// Something that happened to a calibration this step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CalibrationEvent {
+    /// A gesture started a calibration.
+    Started(CalibrationKind),
+    /// The calibration succeeded and is in force.
+    Accepted(CalibrationKind),
+    /// The calibration failed; the previous profile stays in force.
+    Rejected(CalibrationKind, Rejection),
+}
+
+/// One step's output: the command and every internal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    /// Linear command to send (m/s), after the supervisor.
+    pub v: f64,
+    /// Angular command to send (rad/s), after the supervisor.
+    pub w: f64,
+    /// Unsmoothed mapping command (m/s).
+    pub v_raw: f64,
+    /// Unsmoothed mapping command (rad/s).
+    pub w_raw: f64,
+    /// Smoothed command before the supervisor (m/s).
+    pub v_smooth: f64,
+    /// Smoothed command before the supervisor (rad/s).
+    pub w_smooth: f64,
+    /// Bending angle with the neutral offset removed (rad); `None` until both IMUs reported.
+    pub theta_b: Option<f64>,
+    /// Bending rate (rad/s) from the last two IMU updates.
+    pub theta_rate: f64,
+    /// Centre of pressure, `None` without contact.
+    pub delta: Option<f64>,
+    /// Velocity magnitude `P`.
+    pub p: f64,
+    /// Linear weight in force.
+    pub w_v: f64,
+    /// Angular weight in force.
+    pub w_w: f64,
+    /// The rider presses the support.
+    pub contact: bool,
+    /// `θ_b` beyond a safety threshold.
+    pub over_bend: bool,
+    /// Supervisor state after this step.
+    pub state: State,
+    /// The rule acting this step.
+    pub rule: Option<Rule>,
+    /// What a display or LED should show.
+    pub cue: Cue,
+    /// A calibration event this step.
+    pub event: Option<CalibrationEvent>,
+}
+
+/// The controller for one device and rider.
+#[derive(Clone)]
+pub struct Controller {
+    device: Device,
+    offsets: Option<(Channels, f64)>,
+    directions: Option<CalibrationSection>,
+    mapping: Option<Mapping>,
+    clock: StepClock,
+    supervisor: Supervisor,
+    smoother: Smoother,
+    gestures: GestureDetector,
+    neutral: Option<NeutralCalibration>,
+    direction: DirectionCalibration,
+    direction_active: bool,
+    g_us: [f64; MAX_FSRS],
+    saturated_since: [Option<f64>; MAX_FSRS],
+    fsr_at: Option<f64>,
+    bar: Quat,
+    bar_at: Option<f64>,
+    base: Quat,
+    base_at: Option<f64>,
+    theta_prev: Option<(f64, f64)>,
+    theta_rate: f64,
+    reset_prev: bool,
+}
+
+impl core::fmt::Debug for Controller {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Controller")
+            .field("state", &self.supervisor.state())
+            .field("profile_ready", &self.mapping.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+fn plausible_quat(q: Quat) -> bool {
+    q.is_finite() && libm::fabs(q.norm() - 1.0) <= QUATERNION_NORM_TOLERANCE
+}
+
+impl Controller {
+    /// A controller at start-up (`disarmed`). Without a profile nothing moves until
+    /// calibrations in the stream produce a complete one.
+    pub fn new(device: Device, profile: Option<&ProfileFile>) -> Result<Self, ConfigError> {
+        let n = device.fsr_count();
+        let mut c = Controller {
+            supervisor: Supervisor::new(
+                device.safety,
+                device.v_max,
+                device.w_max,
+                device.rate_hz,
+                device.safety.max_consecutive_overruns,
+            ),
+            smoother: Smoother::new(device.smoothing, device.smoothing_tau_s),
+            clock: StepClock::new(device.safety.max_dt_s),
+            direction: DirectionCalibration::start(0.0, n),
+            device,
+            offsets: None,
+            directions: None,
+            mapping: None,
+            gestures: GestureDetector::new(),
+            neutral: None,
+            direction_active: false,
+            g_us: [0.0; MAX_FSRS],
+            saturated_since: [None; MAX_FSRS],
+            fsr_at: None,
+            bar: Quat::IDENTITY,
+            bar_at: None,
+            base: Quat::IDENTITY,
+            base_at: None,
+            theta_prev: None,
+            theta_rate: 0.0,
+            reset_prev: false,
+        };
+        if let Some(p) = profile {
+            let mapping = Mapping::new(c.device.clone(), p.validate(&c.device)?);
+            let s = &p.calibration;
+            c.offsets = Some((s.fsr_offsets_us.clone(), s.theta_b_offset_deg));
+            c.directions = Some(s.clone());
+            c.mapping = Some(mapping);
+        }
+        Ok(c)
+    }
+
+    /// The device configuration.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// The complete profile in force, if any (offsets and directions).
+    pub fn profile(&self) -> Option<ProfileFile> {
+        let (offsets, theta_deg) = self.offsets.as_ref()?;
+        let mut s = self.directions.clone()?;
+        s.fsr_offsets_us = offsets.clone();
+        s.theta_b_offset_deg = *theta_deg;
+        Some(ProfileFile { calibration: s })
+    }
+
+    /// Whether a calibration is running.
+    pub fn calibrating(&self) -> bool {
+        self.neutral.is_some() || self.direction_active
+    }
+
+    /// Rebuilds the mapping from the parts in force; `Err` leaves everything unchanged.
+    fn install(
+        &mut self,
+        offsets: Option<(Channels, f64)>,
+        directions: Option<CalibrationSection>,
+    ) -> Result<(), Rejection> {
+        if let (Some((o, th)), Some(d)) = (&offsets, &directions) {
+            let mut s = d.clone();
+            s.fsr_offsets_us = o.clone();
+            s.theta_b_offset_deg = *th;
+            let profile = ProfileFile { calibration: s }
+                .validate(&self.device)
+                .map_err(Rejection::Invalid)?;
+            self.mapping = Some(Mapping::new(self.device.clone(), profile));
+        }
+        self.offsets = offsets;
+        self.directions = directions;
+        Ok(())
+    }
+
+    fn start_calibration(&mut self, g: Gesture, now: f64) -> CalibrationEvent {
+        let n = self.device.fsr_count();
+        match g {
+            Gesture::Long => {
+                self.neutral = Some(NeutralCalibration::start(now, n));
+                CalibrationEvent::Started(CalibrationKind::Neutral)
+            }
+            Gesture::Double => {
+                if self.offsets.is_none() {
+                    return CalibrationEvent::Rejected(
+                        CalibrationKind::Direction,
+                        Rejection::NeedsNeutral,
+                    );
+                }
+                self.direction.restart(now);
+                self.direction_active = true;
+                CalibrationEvent::Started(CalibrationKind::Direction)
+            }
+        }
+    }
+
+    /// Runs one control step at the caller's time `t` (seconds).
+    pub fn step(&mut self, inp: &Inputs<'_>, t: f64) -> Output {
+        let tick = self.clock.tick(t);
+        let now = tick.now;
+        let n = self.device.fsr_count();
+        let lim = self.device.safety;
+        let vs = self.device.divider.supply_voltage;
+        let mut implausible = false;
+
+        // FSR sample.
+        let mut fresh_g = false;
+        if let Some(volts) = inp.fsr_volts {
+            if volts.len() != n {
+                implausible = true;
+            } else {
+                for (i, &v) in volts.iter().enumerate() {
+                    match self.device.divider.conductance_us(v) {
+                        Reading::Conductance(g) => {
+                            self.g_us[i] = g;
+                            self.saturated_since[i] = None;
+                        }
+                        Reading::Saturated if v <= vs => {
+                            // Hold the last good value while the timer runs.
+                            self.saturated_since[i].get_or_insert(now);
+                        }
+                        Reading::Saturated | Reading::Implausible => implausible = true,
+                    }
+                }
+                self.fsr_at = Some(now);
+                fresh_g = true;
+            }
+        }
+        if self.saturated_since[..n]
+            .iter()
+            .flatten()
+            .any(|&since| now - since > lim.fsr_timeout_s)
+        {
+            implausible = true;
+        }
+
+        // IMU samples.
+        let mut fresh_imu = false;
+        if let Some(q) = inp.bar {
+            if plausible_quat(q) {
+                self.bar = q;
+                self.bar_at = Some(now);
+                fresh_imu = true;
+            } else {
+                implausible = true;
+            }
+        }
+        if let Some(q) = inp.base {
+            if plausible_quat(q) {
+                self.base = q;
+                self.base_at = Some(now);
+                fresh_imu = true;
+            } else {
+                implausible = true;
+            }
+        }
+        let age = |at: Option<f64>, limit: f64| at.is_some_and(|a| now - a > limit);
+        let stale = age(self.fsr_at, lim.fsr_timeout_s)
+            || age(self.bar_at, lim.imu_timeout_s)
+            || age(self.base_at, lim.imu_timeout_s);
+        let sources_seen = self.fsr_at.is_some() && self.bar_at.is_some() && self.base_at.is_some();
+
+        // Bending angle and rate.
+        let theta_raw = (self.bar_at.is_some() && self.base_at.is_some())
+            .then(|| self.device.bend.raw_bend_rad(self.base, self.bar));
+        let offset_rad = self
+            .offsets
+            .as_ref()
+            .map_or(0.0, |(_, deg)| crate::rad_from_deg(*deg));
+        let theta_b = theta_raw.map(|r| r - offset_rad);
+        if fresh_imu && let Some(th) = theta_raw {
+            if let Some((prev, at)) = self.theta_prev
+                && now > at
+            {
+                self.theta_rate = (th - prev) / (now - at);
+            }
+            if self.theta_prev.is_none_or(|(_, at)| now > at) {
+                self.theta_prev = Some((th, now));
+            }
+        }
+        let fall = theta_b.is_some_and(|th| libm::fabs(th) > lim.fall_angle_rad)
+            || libm::fabs(self.theta_rate) > lim.fall_rate_radps
+            || !self.theta_rate.is_finite();
+
+        // Offset-corrected conductances.
+        let mut lambda = [0.0f64; MAX_FSRS];
+        for i in 0..n {
+            let off = self.offsets.as_ref().map_or(0.0, |(o, _)| o[i]);
+            lambda[i] = offset_corrected(self.g_us[i], off);
+        }
+        let lambda = &lambda[..n];
+
+        // Mapping (only with a complete profile and a bending angle).
+        let t_in = &self.device.thresholds;
+        let in_dead_zone = theta_b.is_some_and(|th| th >= t_in.bt && th <= t_in.ft);
+        let (map, contact) = match (&self.mapping, theta_b) {
+            (Some(m), Some(th)) => {
+                let o = m.map(th, lambda);
+                (Some(o), o.contact)
+            }
+            _ => {
+                let ones = [1.0; MAX_FSRS];
+                let c = centre_of_pressure(
+                    lambda,
+                    &ones[..n],
+                    &self.device.locations,
+                    self.device.contact_threshold_us,
+                );
+                (None, matches!(c, Contact::At { .. }))
+            }
+        };
+        let over_bend = theta_b.is_some_and(|th| th >= t_in.fst || th <= t_in.bst);
+        let (v_raw, w_raw) = map.map_or((0.0, 0.0), |o| (o.v, o.w));
+        let (v_smooth, w_smooth) = self
+            .smoother
+            .step(v_raw, w_raw, tick.dt.unwrap_or(f64::NAN));
+
+        // Gestures start calibrations only while disarmed or armed.
+        let mut event = None;
+        let gesture = self.gestures.update(inp.button, now);
+        if let Some(g) = gesture
+            && !self.calibrating()
+            && matches!(self.supervisor.state(), State::Disarmed | State::Armed)
+        {
+            event = Some(self.start_calibration(g, now));
+        }
+
+        // Feed running calibrations.
+        let mut cue = Cue::IDLE;
+        if let Some(cal) = &mut self.neutral {
+            let g = fresh_g.then_some(&self.g_us[..n]);
+            let th = if fresh_imu { theta_raw } else { None };
+            match cal.update(now, g, th) {
+                None => cue = cal.cue(now),
+                Some(result) => {
+                    self.neutral = None;
+                    let kind = CalibrationKind::Neutral;
+                    let outcome = result.and_then(|r| {
+                        let offsets = Some((r.fsr_offsets_us, deg_from_rad(r.theta_b_offset)));
+                        self.install(offsets, self.directions.clone())
+                    });
+                    event = Some(match outcome {
+                        Ok(()) => CalibrationEvent::Accepted(kind),
+                        Err(e) => CalibrationEvent::Rejected(kind, e),
+                    });
+                }
+            }
+        } else if self.direction_active {
+            let base = self.profile_base();
+            let l = fresh_g.then_some(lambda);
+            let th = if fresh_imu { theta_b } else { None };
+            match self.direction.update(now, l, th, &self.device, &base) {
+                None => cue = self.direction.cue(now),
+                Some(result) => {
+                    self.direction_active = false;
+                    let kind = CalibrationKind::Direction;
+                    let outcome = result.and_then(|s| self.install(self.offsets.clone(), Some(s)));
+                    event = Some(match outcome {
+                        Ok(()) => CalibrationEvent::Accepted(kind),
+                        Err(e) => CalibrationEvent::Rejected(kind, e),
+                    });
+                }
+            }
+        }
+
+        let reset_edge = inp.reset && !self.reset_prev;
+        self.reset_prev = inp.reset;
+        let cond = Conditions {
+            tick,
+            profile_ready: self.mapping.is_some(),
+            sources_seen,
+            stale,
+            implausible,
+            fall,
+            estop: inp.estop,
+            reset_edge,
+            over_bend,
+            in_dead_zone,
+            calibrating: self.calibrating(),
+            contact,
+        };
+        let d = self.supervisor.step(&cond, (v_smooth, w_smooth));
+
+        // A fault or e-stop aborts a running calibration (the old profile stays).
+        if matches!(d.state, State::Fault | State::Estop) && self.calibrating() {
+            let kind = if self.neutral.is_some() {
+                CalibrationKind::Neutral
+            } else {
+                CalibrationKind::Direction
+            };
+            self.neutral = None;
+            self.direction_active = false;
+            cue = Cue::IDLE;
+            event = Some(CalibrationEvent::Rejected(
+                kind,
+                Rejection::Interrupted {
+                    rule: d.rule.map_or("a fault", Rule::id),
+                },
+            ));
+        }
+        // The filter never holds a speed the rider is not allowed to drive.
+        if !matches!(d.state, State::Driving | State::Armed) {
+            self.smoother.reset_to(d.v, d.w);
+        }
+
+        let m = map.unwrap_or(crate::mapping::MapOutput {
+            delta: None,
+            p: 0.0,
+            theta_fm: self.device.theta_fm_default,
+            w_v: 0.0,
+            w_w: 0.0,
+            v: 0.0,
+            w: 0.0,
+            over_bend,
+            contact,
+            posture: None,
+        });
+        Output {
+            v: d.v,
+            w: d.w,
+            v_raw,
+            w_raw,
+            v_smooth,
+            w_smooth,
+            theta_b,
+            theta_rate: self.theta_rate,
+            delta: m.delta,
+            p: m.p,
+            w_v: m.w_v,
+            w_w: m.w_w,
+            contact,
+            over_bend,
+            state: d.state,
+            rule: d.rule,
+            cue,
+            event,
+        }
+    }
+
+    /// The profile section the direction calibration builds on (offsets in force).
+    fn profile_base(&self) -> CalibrationSection {
+        let mut s = ProfileFile::neutral(self.device.fsr_count()).calibration;
+        if let Some((o, th)) = &self.offsets {
+            s.fsr_offsets_us = o.clone();
+            s.theta_b_offset_deg = *th;
+        }
+        s
+    }
+}

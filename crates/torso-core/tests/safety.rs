@@ -1,0 +1,458 @@
+//! One or more tests per safety rule of SPEC §3, named after its id, all driven through
+//! `Controller::step` with faults injected as the hardware would present them.
+
+mod common;
+
+use common::*;
+use torso_core::bend::Quat;
+use torso_core::supervisor::{Rule, State};
+
+const DT: f64 = 0.01;
+
+#[test]
+fn saf_1_no_motion_without_a_profile() {
+    let mut rig = Rig::with_profile(None);
+    rig.hold(&Frame::new(0.0, FORWARD), 2.0);
+    for o in rig.hold(&Frame::new(30.0, FORWARD), 3.0) {
+        assert_eq!((o.v, o.w), (0.0, 0.0));
+        assert_eq!(o.state, State::Disarmed);
+        assert_eq!(o.rule, Some(Rule::Saf1));
+    }
+}
+
+#[test]
+fn saf_1_arms_only_after_holding_the_dead_zone() {
+    let mut rig = Rig::calibrated();
+    // Bent forward from the start: never arms, never moves.
+    for o in rig.hold(&Frame::new(20.0, FORWARD), 2.0) {
+        assert_eq!((o.v, o.state), (0.0, State::Disarmed));
+    }
+    // In the dead zone for less than arm_time_s (1 s): still disarmed.
+    let out = rig.hold(&Frame::new(1.0, FORWARD), 0.9);
+    assert!(out.iter().all(|o| o.state == State::Disarmed));
+    // Leaving the dead zone restarts the timer.
+    rig.hold(&Frame::new(10.0, FORWARD), 0.3);
+    let out = rig.hold(&Frame::new(1.0, FORWARD), 0.9);
+    assert!(out.iter().all(|o| o.state == State::Disarmed && o.v == 0.0));
+    let out = rig.hold(&Frame::new(1.0, FORWARD), 0.4);
+    assert_eq!(out.last().unwrap().state, State::Armed);
+    // Now bending drives.
+    let o = rig.hold(&Frame::new(30.0, FORWARD), 2.0).pop().unwrap();
+    assert_eq!(o.state, State::Driving);
+    assert!(o.v > 0.5, "{}", o.v);
+}
+
+#[test]
+fn saf_2_over_bend_at_speed_is_a_controlled_stop_until_the_dead_zone() {
+    let mut rig = Rig::calibrated();
+    let before = rig.drive(30.0, FORWARD);
+    assert!(before.v > 0.9, "{}", before.v);
+    let v0 = before.v;
+    let decel = rig.c.device().safety.stop_decel_mps2;
+    let all = rig.hold(&Frame::new(45.0, FORWARD), 1.5);
+    // The rider passes 40° on the way to 45°: from that step on, a controlled stop.
+    let first = all.iter().position(|o| o.state == State::Stopping).unwrap();
+    assert!(all[first].theta_b.unwrap() >= 40f64.to_radians());
+    assert!(
+        all[..first]
+            .iter()
+            .all(|o| o.theta_b.unwrap() < 40f64.to_radians())
+    );
+    let v0 = if first > 0 { all[first - 1].v } else { v0 };
+    let out = &all[first..];
+    assert_eq!(out[0].rule, Some(Rule::Saf2));
+    // Decelerates at exactly stop_decel each step, and reaches 0 within v0/stop_decel + 1 step.
+    let mut prev = v0;
+    for o in out {
+        let expected = (prev - decel * DT).max(0.0);
+        assert!(
+            (o.v - expected).abs() < 1e-9,
+            "v {} expected {}",
+            o.v,
+            expected
+        );
+        prev = o.v;
+    }
+    let steps_to_zero = out.iter().position(|o| o.v == 0.0).unwrap() + 1;
+    assert!(steps_to_zero as f64 * DT <= v0 / decel + DT + 1e-9);
+    // Back below the threshold but not in the dead zone: still stopped.
+    for o in rig.hold(&Frame::new(20.0, FORWARD), 1.0) {
+        assert_eq!((o.v, o.state), (0.0, State::Stopping));
+    }
+    // Dead zone: armed again (no reset needed), then driving works.
+    let back = rig.hold(&Frame::new(0.0, FORWARD), 0.5);
+    for o in &back {
+        let in_dz = o.theta_b.unwrap() <= 3f64.to_radians();
+        assert_eq!(o.state, if in_dz { State::Armed } else { State::Stopping });
+    }
+    let o = rig.hold(&Frame::new(30.0, FORWARD), 1.0).pop().unwrap();
+    assert!(o.v > 0.0 && o.state == State::Driving);
+}
+
+#[test]
+fn saf_2_backward_over_bend_stops_too() {
+    let mut rig = Rig::calibrated();
+    let o = rig.drive(-15.0, FORWARD);
+    assert!(o.v < -0.5, "{}", o.v);
+    let out = rig.hold(&Frame::new(-25.0, FORWARD), 0.2);
+    let o = out.iter().find(|o| o.state == State::Stopping).unwrap();
+    assert!(o.v > -0.8 && o.v < 0.0);
+}
+
+#[test]
+fn saf_3_fall_angle_is_an_emergency_stop_and_latches() {
+    let mut rig = Rig::calibrated();
+    let o = rig.drive(30.0, FORWARD);
+    assert!(o.v > 0.9);
+    // Bend on to 65° at the rider's pace (under the fall rate): past 60° → estop.
+    let out = rig.hold(&Frame::new(65.0, FORWARD), 0.5);
+    let o = out
+        .iter()
+        .zip(0..)
+        .find(|(o, _)| o.theta_b.unwrap() > 60f64.to_radians())
+        .map(|(o, _)| o.clone())
+        .unwrap();
+    assert_eq!(
+        (o.v, o.w, o.state, o.rule),
+        (0.0, 0.0, State::Estop, Some(Rule::Saf3))
+    );
+    // Latched after the rider is upright again.
+    for o in rig.hold(&Frame::new(0.0, FORWARD), 2.0) {
+        assert_eq!((o.v, o.state), (0.0, State::Estop));
+    }
+}
+
+#[test]
+fn saf_3_fall_rate_is_an_emergency_stop() {
+    let mut rig = Rig::calibrated();
+    rig.drive(20.0, FORWARD);
+    // 20° → 35° in one 10 ms step: 1500°/s, well under the fall angle.
+    let mut f = Frame::new(35.0, FORWARD);
+    f.jump = true;
+    let o = rig.step(&f);
+    assert_eq!(
+        (o.v, o.state, o.rule),
+        (0.0, State::Estop, Some(Rule::Saf3))
+    );
+}
+
+#[test]
+fn saf_4_imu_stream_stops() {
+    let mut rig = Rig::calibrated();
+    let o = rig.drive(30.0, FORWARD);
+    let v0 = o.v;
+    let mut f = Frame::new(30.0, FORWARD);
+    f.bar = false;
+    let out = rig.hold(&f, 1.0);
+    // Fault once older than imu_timeout_s (0.10 s): controlled stop.
+    let first = out.iter().position(|o| o.state == State::Fault).unwrap();
+    assert!((first as f64 + 1.0) * DT > 0.10 - 1e-9 && (first as f64) * DT <= 0.11);
+    assert_eq!(out[first].rule, Some(Rule::Saf4));
+    assert!(
+        out[first].v < v0 && out[first].v > 0.0,
+        "controlled, not instant"
+    );
+    assert_eq!(out.last().unwrap().v, 0.0);
+    // The stream comes back: still latched.
+    for o in rig.hold(&Frame::new(0.0, FORWARD), 0.5) {
+        assert_eq!(o.state, State::Fault);
+    }
+}
+
+#[test]
+fn saf_4_base_imu_stops_too() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    let mut f = Frame::new(0.0, FORWARD);
+    f.base = false;
+    let out = rig.hold(&f, 0.3);
+    assert_eq!(out.last().unwrap().state, State::Fault);
+    assert_eq!(out.last().unwrap().rule, Some(Rule::Saf4));
+}
+
+#[test]
+fn saf_4_fsr_stream_stops() {
+    let mut rig = Rig::calibrated();
+    rig.drive(30.0, FORWARD);
+    let mut f = Frame::new(30.0, FORWARD);
+    f.fsr = false;
+    let out = rig.hold(&f, 0.2);
+    let first = out.iter().position(|o| o.state == State::Fault).unwrap();
+    assert!(first as f64 * DT <= 0.06, "fault after {} steps", first);
+    assert_eq!(out[first].rule, Some(Rule::Saf4));
+}
+
+#[test]
+fn saf_5_imu_nan_latches_a_fault() {
+    let mut rig = Rig::calibrated();
+    rig.drive(30.0, FORWARD);
+    let mut f = Frame::new(30.0, FORWARD);
+    f.bar_q = Some(Quat::new(f64::NAN, 0.0, 0.0, 0.0));
+    let o = rig.step(&f);
+    assert_eq!((o.state, o.rule), (State::Fault, Some(Rule::Saf5)));
+    assert!(o.v > 0.0 && o.v.is_finite(), "controlled stop");
+}
+
+#[test]
+fn saf_5_non_unit_quaternion_latches_a_fault() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    let mut f = Frame::new(0.0, FORWARD);
+    // 5 % off is tolerated, 15 % is not.
+    f.bar_q = Some(Quat::new(1.05, 0.0, 0.0, 0.0));
+    assert_eq!(rig.step(&f).state, State::Armed);
+    f.bar_q = Some(Quat::new(1.15, 0.0, 0.0, 0.0));
+    let o = rig.step(&f);
+    assert_eq!((o.state, o.rule), (State::Fault, Some(Rule::Saf5)));
+}
+
+#[test]
+fn saf_5_fsr_shorted_to_supply_faults_after_the_timeout_only() {
+    let mut rig = Rig::calibrated();
+    let v_s = rig.c.device().divider.supply_voltage;
+    rig.drive(30.0, FORWARD);
+    let mut f = Frame::new(30.0, FORWARD);
+    let good = FORWARD.map(|g| rig.c.device().divider.volts_from_conductance_us(g));
+    let mut shorted = good;
+    shorted[0] = v_s;
+    f.volts = Some(shorted);
+    // A brief spike (30 ms) is tolerated.
+    for o in rig.hold(&f, 0.03) {
+        assert_eq!(o.state, State::Driving);
+    }
+    f.volts = Some(good);
+    rig.step(&f);
+    // Persistent: fault after fsr_timeout_s (0.05 s).
+    f.volts = Some(shorted);
+    let out = rig.hold(&f, 0.2);
+    let first = out.iter().position(|o| o.state == State::Fault).unwrap();
+    assert!((first as f64) * DT >= 0.05 - 1e-9 && (first as f64) * DT <= 0.07);
+    assert_eq!(out[first].rule, Some(Rule::Saf5));
+}
+
+#[test]
+fn saf_5_fsr_voltage_outside_the_supply_range() {
+    for bad in [-0.2, 5.3, f64::NAN] {
+        let mut rig = Rig::calibrated();
+        rig.arm();
+        let mut f = Frame::new(0.0, FORWARD);
+        let mut volts = FORWARD.map(|g| rig.c.device().divider.volts_from_conductance_us(g));
+        volts[3] = bad;
+        f.volts = Some(volts);
+        let o = rig.step(&f);
+        assert_eq!((o.state, o.rule), (State::Fault, Some(Rule::Saf5)), "{bad}");
+    }
+}
+
+#[test]
+fn saf_5_fsr_open_channel_is_no_pressure_not_a_fault() {
+    // An open FSR reads 0 V: that sensor reports no pressure. With the rider on the others the
+    // device still drives; with every sensor open it is no contact (SAF-6).
+    let mut rig = Rig::calibrated();
+    let o = rig.drive(30.0, [0.0, 0.0, 50.0, 50.0, 0.0]);
+    assert!(o.w > 0.0);
+    let mut f = Frame::new(30.0, [0.0, 0.0, 50.0, 50.0, 0.0]);
+    let mut volts = f
+        .lambda
+        .map(|g| rig.c.device().divider.volts_from_conductance_us(g));
+    volts[3] = 0.0;
+    f.volts = Some(volts);
+    let o = rig.hold(&f, 2.0).pop().unwrap();
+    assert_eq!(o.state, State::Driving);
+    assert!(
+        o.w.abs() < 1e-6,
+        "pressure now only on the middle sensor: {}",
+        o.w
+    );
+}
+
+#[test]
+fn saf_6_rider_leaning_back_gives_zero_without_a_fault() {
+    let mut rig = Rig::calibrated();
+    let o = rig.drive(30.0, FORWARD);
+    let max_decel = rig.c.device().safety.max_decel_mps2;
+    let mut prev = o.v;
+    let out = rig.hold(&Frame::new(30.0, NONE), 3.0);
+    for o in &out {
+        assert!(prev - o.v <= max_decel * DT + 1e-9);
+        assert!(!matches!(o.state, State::Fault | State::Estop));
+        prev = o.v;
+    }
+    assert_eq!(out[0].rule, Some(Rule::Saf6));
+    assert_eq!(out.last().unwrap().v, 0.0);
+    // Pressing again resumes without any reset.
+    let o = rig.hold(&Frame::new(30.0, FORWARD), 2.0).pop().unwrap();
+    assert!(o.v > 0.5);
+}
+
+#[test]
+fn saf_7_estop_during_a_turn_zeroes_at_once_and_latches() {
+    let mut rig = Rig::calibrated();
+    let o = rig.drive(30.0, LEFT_ARC);
+    assert!(o.w > 0.3 && o.v > 0.1, "{o:?}");
+    let mut f = Frame::new(30.0, LEFT_ARC);
+    f.estop = true;
+    let o = rig.step(&f);
+    assert_eq!(
+        (o.v, o.w, o.state, o.rule),
+        (0.0, 0.0, State::Estop, Some(Rule::Saf7))
+    );
+    // Latched after release.
+    f.estop = false;
+    for o in rig.hold(&f, 0.5) {
+        assert_eq!((o.v, o.w, o.state), (0.0, 0.0, State::Estop));
+    }
+}
+
+#[test]
+fn saf_8_reset_while_the_cause_persists_does_nothing() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    let mut f = Frame::new(0.0, FORWARD);
+    f.estop = true;
+    rig.step(&f);
+    // Reset pressed while the e-stop is still held.
+    f.reset = true;
+    assert_eq!(rig.step(&f).state, State::Estop);
+    f.reset = false;
+    rig.step(&f);
+    // E-stop released, reset held from before: a level is not an edge.
+    // E-stop released: a new press of reset clears it.
+    f.estop = false;
+    f.reset = true;
+    assert_eq!(rig.step(&f).state, State::Disarmed);
+}
+
+#[test]
+fn saf_8_reset_needs_an_edge_after_the_cause_is_gone() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    // IMU stops: fault. Reset held high throughout.
+    let mut f = Frame::new(0.0, FORWARD);
+    f.bar = false;
+    f.reset = true;
+    let o = rig.hold(&f, 0.5).pop().unwrap();
+    assert_eq!(o.state, State::Fault);
+    // Stream back, reset still held (no new edge): stays latched.
+    f.bar = true;
+    assert_eq!(rig.hold(&f, 0.2).pop().unwrap().state, State::Fault);
+    // Release and press again: cleared to disarmed, and SAF-1 applies again.
+    f.reset = false;
+    rig.step(&f);
+    f.reset = true;
+    let o = rig.step(&f);
+    assert_eq!(o.state, State::Disarmed);
+    let out = rig.hold(&Frame::new(30.0, FORWARD), 1.0);
+    assert!(out.iter().all(|o| o.v == 0.0), "must re-arm before moving");
+}
+
+#[test]
+fn saf_9_acceleration_and_deceleration_limits() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    let l = rig.c.device().safety;
+    let d = rig.c.device().clone();
+    // A sudden full bend: speed ramps at no more than max_accel.
+    let out = rig.hold(&Frame::new(35.0, FORWARD), 2.0);
+    let mut prev = 0.0;
+    for o in &out {
+        assert!(
+            o.v - prev <= l.max_accel_mps2 * DT + 1e-9,
+            "accel {}",
+            (o.v - prev) / DT
+        );
+        assert!(o.v.abs() <= d.v_max && o.w.abs() <= d.w_max);
+        prev = o.v;
+    }
+    // Sudden dead zone: decelerates no faster than max_decel.
+    for o in rig.hold(&Frame::new(0.0, FORWARD), 2.0) {
+        assert!(prev - o.v <= l.max_decel_mps2 * DT + 1e-9);
+        prev = o.v;
+    }
+    assert_eq!(prev, 0.0);
+    // Angular acceleration limit on a sudden spin.
+    let mut prev_w = 0.0;
+    for o in rig.hold(&Frame::new(35.0, [50.0, 0.0, 0.0, 0.0, 0.0]), 1.0) {
+        assert!((o.w - prev_w).abs() <= l.max_angular_accel_radps2 * DT + 1e-9);
+        prev_w = o.w;
+    }
+    assert!(prev_w < -0.9);
+}
+
+#[test]
+fn saf_10_bad_timestamps_never_increase_motion() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    rig.hold(&Frame::new(35.0, FORWARD), 0.3);
+    let f = Frame::new(35.0, FORWARD);
+    let v_before = rig.last.as_ref().unwrap().v;
+    assert!(
+        v_before > 0.0 && v_before < 0.9,
+        "still accelerating: {v_before}"
+    );
+    // Backwards, repeated and non-finite timestamps: no increase, counted as overruns.
+    let t = rig.t;
+    let o = rig.step_at(&f, t - 0.5);
+    assert!(o.v <= v_before && o.rule == Some(Rule::Saf10));
+    let o = rig.step_at(&f, t - 0.5);
+    assert!(o.v <= v_before);
+    assert_ne!(o.state, State::Fault);
+    // Third overrun in a row: SAF-4.
+    let o = rig.step_at(&f, f64::NAN);
+    assert_eq!((o.state, o.rule), (State::Fault, Some(Rule::Saf4)));
+}
+
+#[test]
+fn saf_10_huge_dt_is_an_overrun_without_a_jump() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    rig.hold(&Frame::new(35.0, FORWARD), 0.3);
+    let v_before = rig.last.as_ref().unwrap().v;
+    let t = rig.t + 0.5; // 500 ms gap > max_dt_s, with fresh samples in the row
+    let o = rig.step_at(&Frame::new(35.0, FORWARD), t);
+    assert!(o.v <= v_before, "{} > {}", o.v, v_before);
+    assert_eq!(o.rule, Some(Rule::Saf10));
+    rig.t = t;
+    // A normal step afterwards continues within the limits.
+    let o = rig.step(&Frame::new(35.0, FORWARD));
+    assert!(o.v - v_before <= rig.c.device().safety.max_accel_mps2 * DT + 1e-9);
+}
+
+#[test]
+fn saf_11_command_is_zero_throughout_calibration() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    // Double press in the dead zone starts the direction calibration.
+    let mut f = Frame::new(0.0, FORWARD);
+    for (press, secs) in [(true, 0.1), (false, 0.1), (true, 0.1), (false, 0.02)] {
+        f.button = press;
+        rig.hold(&f, secs);
+    }
+    assert_eq!(rig.last.as_ref().unwrap().state, State::Calibrating);
+    // The rider bends hard as asked ("intention to drive at the highest speed").
+    let out = rig.hold(&Frame::new(30.0, FORWARD), 10.0);
+    for o in &out {
+        assert_eq!((o.v, o.w, o.state), (0.0, 0.0, State::Calibrating));
+        assert_eq!(o.rule, Some(Rule::Saf11));
+    }
+}
+
+#[test]
+fn saf_11_a_fault_aborts_calibration_and_keeps_the_profile() {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    let before = rig.c.profile();
+    let mut f = Frame::new(0.0, FORWARD);
+    f.button = true;
+    rig.hold(&f, 0.6);
+    f.button = false;
+    assert_eq!(rig.step(&f).state, State::Calibrating);
+    f.estop = true;
+    let o = rig.step(&f);
+    assert_eq!(o.state, State::Estop);
+    assert!(matches!(
+        o.event,
+        Some(torso_core::controller::CalibrationEvent::Rejected(..))
+    ));
+    assert_eq!(rig.c.profile(), before);
+}
