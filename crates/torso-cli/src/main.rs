@@ -29,6 +29,8 @@ enum Command {
     Plot(cmd::plot::PlotCmd),
     /// Time the mapping step on this machine.
     Bench(cmd::bench::BenchArgs),
+    /// Run the controller over a recorded frame stream (CSV) and write its outputs.
+    Replay(cmd::replay::ReplayArgs),
     /// Simulations: the human-robot coupling (stiffness selection).
     #[command(subcommand)]
     Sim(cmd::sim::SimCmd),
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Map(a) => cmd::map::run(a),
         Command::Plot(c) => cmd::plot::run(c),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Replay(a) => cmd::replay::run_replay(a),
         Command::Sim(c) => cmd::sim::run(c),
         Command::Design(c) => cmd::design::run(c),
         Command::Eval(c) => cmd::eval::run(c),

@@ -475,7 +475,7 @@ impl DirectionCalibration {
         }
         // λ̄_i: mean of the top 10 % of sensor i's readings (each channel sorted in a scratch
         // copy, largest first).
-        let top = (self.count as f64 * 0.1).ceil().max(1.0) as usize;
+        let top = libm::ceil(self.count as f64 * 0.1).max(1.0) as usize;
         let mut lambda_bar = [0.0f64; MAX_FSRS];
         let mut scratch = [0.0f32; MAX_SAMPLES];
         for ch in 0..n {

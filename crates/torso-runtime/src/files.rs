@@ -89,6 +89,11 @@ pub fn load_config(path: Option<&Path>) -> Result<LoadedConfig, FileError> {
     })
 }
 
+/// Reads a rider profile file without validating it (see [`load_profile`]).
+pub fn read_profile_file(path: &Path) -> Result<ProfileFile, FileError> {
+    parse(path, &read(path)?)
+}
+
 /// Reads and validates a rider profile against `device`; `None` gives the example profile of
 /// SPEC §6 (zero offsets, unit weights) for the device's sensor count.
 pub fn load_profile(path: Option<&Path>, device: &Device) -> Result<Profile, FileError> {
@@ -108,14 +113,22 @@ pub fn load_profile(path: Option<&Path>, device: &Device) -> Result<Profile, Fil
 /// Writes `profile` to `path` atomically (temporary file in the same directory, fsync,
 /// rename). An existing file at `path` is replaced only once the new one is complete.
 pub fn save_profile(path: &Path, profile: &ProfileFile) -> Result<(), FileError> {
-    let io = |source| FileError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     let text = toml::to_string(profile).map_err(|e| FileError::Parse {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
+    let mut body = String::from("# torso rider profile\n");
+    body.push_str(&text);
+    write_atomically(path, body.as_bytes())
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, fsync, then
+/// rename. On any error the temporary file is removed and `path` is untouched.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let io = |source| FileError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -123,12 +136,11 @@ pub fn save_profile(path: &Path, profile: &ProfileFile) -> Result<(), FileError>
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "profile.toml".into());
+        .unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(b"# torso rider profile\n")?;
-        f.write_all(text.as_bytes())?;
+        f.write_all(bytes)?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();

@@ -1,9 +1,15 @@
 //! The torso runtime: everything around the pure controller that touches files (and, in later
 //! work, clocks, threads and the network). For now: reading and checking `torso.toml` and rider
 //! profiles with errors that name the file, the key and what was expected, the commented
-//! default configuration, and atomic profile saving.
+//! default configuration, atomic profile saving, the recorded-frame CSV format and deterministic
+//! replay through the real controller.
 
 pub mod files;
+pub mod frames;
+pub mod replay;
 pub mod templates;
 
-pub use files::{FileError, LoadedConfig, load_config, load_profile, save_profile};
+pub use files::{
+    FileError, LoadedConfig, load_config, load_profile, read_profile_file, save_profile,
+    write_atomically,
+};

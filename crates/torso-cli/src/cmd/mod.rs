@@ -6,5 +6,6 @@ pub mod design;
 pub mod eval;
 pub mod map;
 pub mod plot;
+pub mod replay;
 pub mod sim;
 pub mod stats;
