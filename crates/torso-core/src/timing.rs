@@ -18,9 +18,9 @@ pub struct Tick {
 }
 
 impl Tick {
-    /// Whether this step was an overrun.
+    /// Whether this step was an overrun (the very first step has no `dt` but is not one).
     pub fn overrun(&self) -> bool {
-        self.dt.is_none()
+        self.consecutive_overruns > 0
     }
 }
 
@@ -93,7 +93,9 @@ mod tests {
     #[test]
     fn regular_steps_have_dt_and_monotonic_time() {
         let mut c = StepClock::new(0.05);
-        assert_eq!(c.tick(100.0).dt, None);
+        let first = c.tick(100.0);
+        assert_eq!(first.dt, None);
+        assert!(!first.overrun());
         let t = c.tick(100.01);
         assert!((t.dt.unwrap() - 0.01).abs() < 1e-9 && (t.now - 0.01).abs() < 1e-9);
         assert_eq!(t.consecutive_overruns, 0);
