@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 mkdir -p out
 cargo build --release --locked -p torso-cli
-torso=./target/release/torso
+torso="${CARGO_TARGET_DIR:-target}/release/torso"
 $torso replay --input examples/streams/calibrate-then-drive.csv \
   --output out/ride.csv --save-profile out/rider.toml
 $torso plot velocity-space --profile out/rider.toml --out out/velocity-space.svg
