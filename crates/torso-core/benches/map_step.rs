@@ -44,5 +44,39 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// One full `Controller::step` (timing, sensor checks, mapping, smoothing, supervisor) while
+/// driving.
+fn bench_controller(c: &mut Criterion) {
+    use torso_core::bend::Quat;
+    use torso_core::controller::{Controller, Inputs};
+    let device = DeviceConfig::default()
+        .validate()
+        .expect("default config is valid");
+    let mut ctl = Controller::new(device.clone(), Some(&ProfileFile::neutral(5)))
+        .expect("neutral profile is valid");
+    let volts = [0.0, 10.0, 50.0, 10.0, 0.0].map(|g| device.divider.volts_from_conductance_us(g));
+    let mut t = 0.0;
+    let mut step = |theta: f64| {
+        t += 0.01;
+        let inputs = Inputs {
+            fsr_volts: Some(&volts[..]),
+            bar: Some(Quat::from_axis_angle([0.0, 1.0, 0.0], theta)),
+            base: Some(Quat::IDENTITY),
+            ..Inputs::default()
+        };
+        ctl.step(&inputs, t)
+    };
+    for _ in 0..150 {
+        step(0.0);
+    }
+    let mut k = 0u32;
+    c.bench_function("controller_step", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            black_box(step(black_box(0.3 + 0.05 * f64::from(k % 8) / 8.0)))
+        })
+    });
+}
+
+criterion_group!(benches, bench, bench_controller);
 criterion_main!(benches);

@@ -1,21 +1,30 @@
 //! A control step must not allocate: this test binary counts every allocation made by the
-//! global allocator while mapping and smoothing a varied stream of inputs.
+//! global allocator (per thread) while mapping and smoothing a varied stream of inputs.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
+use torso_core::bend::Quat;
 use torso_core::config::DeviceConfig;
+use torso_core::controller::{Controller, Inputs};
 use torso_core::mapping::Mapping;
 use torso_core::profile::ProfileFile;
 use torso_core::smoothing::Smoother;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (tests run on parallel threads).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator unchanged; only counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        ALLOCATIONS.try_with(|c| c.set(c.get() + 1)).ok();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -44,15 +53,54 @@ fn mapping_and_smoothing_allocate_nothing() {
         })
         .collect();
     // Sanity: the counter works (this Vec allocated).
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(allocations() > 0);
+    let before = allocations();
     let mut acc = 0.0;
     for (theta, l) in &inputs {
         let o = mapping.map(*theta, l);
         let (v, w) = smoother.step(o.v, o.w, 0.01);
         acc += v + w;
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(acc.is_finite());
     assert_eq!(after - before, 0, "the control step allocated");
+}
+
+#[test]
+fn a_controller_step_allocates_nothing() {
+    let device = DeviceConfig::default().validate().unwrap();
+    let mut c = Controller::new(device.clone(), Some(&ProfileFile::neutral(5))).unwrap();
+    let frames: Vec<([f64; 5], Quat, bool)> = (0..6000)
+        .map(|i| {
+            let x = i as f64;
+            // Arm, drive with varying bend and pressure, and press the button now and then
+            // (starting calibrations), so every branch of the step runs.
+            let theta = if i < 150 {
+                0.0
+            } else {
+                0.3 * (x * 0.01).sin() + 0.2
+            };
+            let l = [x % 9.0, 20.0, 40.0 * (x * 0.003).cos().abs(), x % 13.0, 1.0];
+            let volts = l.map(|g| device.divider.volts_from_conductance_us(g));
+            let button = (i % 2000) > 1900 && (i % 2000) < 1960;
+            (volts, Quat::from_axis_angle([0.0, 1.0, 0.0], theta), button)
+        })
+        .collect();
+    let before = allocations();
+    let mut acc = 0.0;
+    for (i, (volts, bar, button)) in frames.iter().enumerate() {
+        let inputs = Inputs {
+            fsr_volts: Some(&volts[..]),
+            bar: Some(*bar),
+            base: Some(Quat::IDENTITY),
+            button: *button,
+            estop: false,
+            reset: false,
+        };
+        let o = c.step(&inputs, i as f64 * 0.01);
+        acc += o.v + o.w;
+    }
+    let after = allocations();
+    assert!(acc.is_finite());
+    assert_eq!(after - before, 0, "Controller::step allocated");
 }
