@@ -369,11 +369,12 @@ fn calibration_stream(mirror: bool) -> Stream {
     s
 }
 
-#[test]
-fn saf_11_and_a_recorded_calibration_produces_a_valid_profile() {
+/// Replays a calibration stream with `--save-profile`; returns the temp dir (kept alive), the
+/// process output, and the output and profile paths.
+fn replay_calibration(mirror: bool) -> (tempfile::TempDir, Output, PathBuf, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("cal.csv");
-    std::fs::write(&input, calibration_stream(false).text).unwrap();
+    std::fs::write(&input, calibration_stream(mirror).text).unwrap();
     let output = dir.path().join("out.csv");
     let saved = dir.path().join("new-rider.toml");
     let out = torso(&[
@@ -385,6 +386,12 @@ fn saf_11_and_a_recorded_calibration_produces_a_valid_profile() {
         "--save-profile",
         &saved.to_string_lossy(),
     ]);
+    (dir, out, output, saved)
+}
+
+#[test]
+fn saf_11_and_a_recorded_calibration_produces_a_valid_profile() {
+    let (dir, out, output, saved) = replay_calibration(false);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(err.contains("neutral calibration accepted"), "{err}");
@@ -439,20 +446,7 @@ fn saf_11_and_a_recorded_calibration_produces_a_valid_profile() {
 
 #[test]
 fn mirrored_calibration_is_rejected_and_nothing_is_saved() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("cal.csv");
-    std::fs::write(&input, calibration_stream(true).text).unwrap();
-    let output = dir.path().join("out.csv");
-    let saved = dir.path().join("new-rider.toml");
-    let out = torso(&[
-        "replay",
-        "--input",
-        &input.to_string_lossy(),
-        "--output",
-        &output.to_string_lossy(),
-        "--save-profile",
-        &saved.to_string_lossy(),
-    ]);
+    let (_dir, out, output, saved) = replay_calibration(true);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("mirrored"), "{err}");
