@@ -159,6 +159,8 @@ pub struct FsrSection {
     pub divider_resistor_ohm: f64,
     /// Contact threshold on `Σ λ_i` (µS).
     pub contact_threshold_us: f64,
+    /// Readings at or above this fraction of `supply_voltage` count as saturated (SAF-5).
+    pub saturation_fraction: f64,
 }
 
 impl Default for FsrSection {
@@ -168,6 +170,7 @@ impl Default for FsrSection {
             supply_voltage: 5.0,
             divider_resistor_ohm: 10_000.0,
             contact_threshold_us: 5.0,
+            saturation_fraction: 0.995,
         }
     }
 }
@@ -398,6 +401,14 @@ impl DeviceConfig {
         positive("fsr.supply_voltage", f.supply_voltage)?;
         positive("fsr.divider_resistor_ohm", f.divider_resistor_ohm)?;
         positive("fsr.contact_threshold_us", f.contact_threshold_us)?;
+        check(
+            f.saturation_fraction.is_finite()
+                && f.saturation_fraction >= 0.5
+                && f.saturation_fraction <= 1.0,
+            "fsr.saturation_fraction",
+            "a fraction in [0.5, 1]",
+            f.saturation_fraction,
+        )?;
 
         let i = &self.imu;
         check(
@@ -538,6 +549,7 @@ impl DeviceConfig {
             divider: Divider {
                 supply_voltage: f.supply_voltage,
                 resistor_ohm: f.divider_resistor_ohm,
+                saturation_fraction: f.saturation_fraction,
             },
             contact_threshold_us: f.contact_threshold_us,
             bend: BendGeometry {

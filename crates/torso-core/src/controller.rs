@@ -260,7 +260,6 @@ impl Controller {
         let now = tick.now;
         let n = self.device.fsr_count();
         let lim = self.device.safety;
-        let vs = self.device.divider.supply_voltage;
         let mut implausible = false;
 
         // FSR sample.
@@ -275,11 +274,11 @@ impl Controller {
                             self.g_us[i] = g;
                             self.saturated_since[i] = None;
                         }
-                        Reading::Saturated if v <= vs => {
+                        Reading::Saturated => {
                             // Hold the last good value while the timer runs.
                             self.saturated_since[i].get_or_insert(now);
                         }
-                        Reading::Saturated | Reading::Implausible => implausible = true,
+                        Reading::Implausible => implausible = true,
                     }
                 }
                 self.fsr_at = Some(now);

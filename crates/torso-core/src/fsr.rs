@@ -21,21 +21,25 @@ pub struct Divider {
     pub supply_voltage: f64,
     /// Measuring resistor `R_m` in ohms.
     pub resistor_ohm: f64,
+    /// Readings at or above this fraction of `V_s` count as saturated (shorted FSR or an ADC
+    /// stuck at full scale, whose top code lies just below `V_s`).
+    pub saturation_fraction: f64,
 }
 
 impl Divider {
     /// Converts a divider voltage to a conductance in microsiemens.
     ///
-    /// `V == 0` is no contact (`G = 0`). Negative or non-finite voltages are [`Reading::Implausible`]
-    /// (SAF-5 decides what that means); `V >= V_s` is [`Reading::Saturated`].
+    /// `V == 0` is no contact (`G = 0`). Voltages outside `[0, V_s]` or non-finite are
+    /// [`Reading::Implausible`] (SAF-5 decides what that means); `V >= saturation_fraction · V_s`
+    /// is [`Reading::Saturated`].
     pub fn conductance_us(&self, volts: f64) -> Reading {
-        if !volts.is_finite() || volts < 0.0 {
+        if !volts.is_finite() || volts < 0.0 || volts > self.supply_voltage {
             return Reading::Implausible;
         }
         if volts == 0.0 {
             return Reading::Conductance(0.0);
         }
-        if volts >= self.supply_voltage {
+        if volts >= self.supply_voltage * self.saturation_fraction {
             return Reading::Saturated;
         }
         let siemens = volts / (self.resistor_ohm * (self.supply_voltage - volts));
@@ -66,6 +70,7 @@ mod tests {
     const D: Divider = Divider {
         supply_voltage: 5.0,
         resistor_ohm: 10_000.0,
+        saturation_fraction: 0.995,
     };
 
     #[test]
@@ -81,7 +86,14 @@ mod tests {
     fn conductance_boundaries() {
         assert_eq!(D.conductance_us(0.0), Reading::Conductance(0.0));
         assert_eq!(D.conductance_us(5.0), Reading::Saturated);
-        assert_eq!(D.conductance_us(5.1), Reading::Saturated);
+        // The ADS1256's top code (2·Vref·(1 − 2⁻²³)) is just below V_s: still saturated.
+        assert_eq!(
+            D.conductance_us(5.0 * (1.0 - 2f64.powi(-23))),
+            Reading::Saturated
+        );
+        assert_eq!(D.conductance_us(4.975), Reading::Saturated);
+        assert!(matches!(D.conductance_us(4.97), Reading::Conductance(_)));
+        assert_eq!(D.conductance_us(5.1), Reading::Implausible);
         assert_eq!(D.conductance_us(-0.01), Reading::Implausible);
         assert_eq!(D.conductance_us(f64::NAN), Reading::Implausible);
         assert_eq!(D.conductance_us(f64::INFINITY), Reading::Implausible);

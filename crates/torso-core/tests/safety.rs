@@ -231,6 +231,22 @@ fn saf_5_fsr_shorted_to_supply_faults_after_the_timeout_only() {
 }
 
 #[test]
+fn saf_5_stuck_channel_at_full_scale_faults() {
+    // An ADC stuck at its top code reads just below V_s: saturated, then a fault.
+    let mut rig = Rig::calibrated();
+    rig.drive(30.0, FORWARD);
+    let mut f = Frame::new(30.0, FORWARD);
+    let mut volts = FORWARD.map(|g| rig.c.device().divider.volts_from_conductance_us(g));
+    volts[4] = 5.0 * (1.0 - 2f64.powi(-23));
+    f.volts = Some(volts);
+    let out = rig.hold(&f, 0.2);
+    // Until the timeout the stuck channel is ignored (its last good value is held).
+    assert!(out[0].w.abs() < 1e-9 && out[0].state == State::Driving);
+    let first = out.iter().position(|o| o.state == State::Fault).unwrap();
+    assert_eq!(out[first].rule, Some(Rule::Saf5));
+}
+
+#[test]
 fn saf_5_fsr_voltage_outside_the_supply_range() {
     for bad in [-0.2, 5.3, f64::NAN] {
         let mut rig = Rig::calibrated();

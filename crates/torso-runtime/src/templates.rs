@@ -14,6 +14,9 @@ supply_voltage = 5.0
 divider_resistor_ohm = 10000.0
 # Contact when the sum of offset-corrected conductances reaches this (microsiemens).
 contact_threshold_us = 5.0
+# Readings at or above this fraction of supply_voltage are saturated (a shorted FSR, or the ADC
+# stuck at full scale); saturated for longer than safety.fsr_timeout_s is a fault (SAF-5).
+saturation_fraction = 0.995
 
 [imu]
 # Lateral axis of the bar IMU ("x", "y" or "z") and the sign that makes forward bending positive.
