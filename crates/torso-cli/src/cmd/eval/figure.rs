@@ -1,0 +1,264 @@
+//! The study figure of one task, like the paper's results figure: one panel per metric with a
+//! box plot per interface (box = quartiles, line = median, whiskers = furthest values within
+//! 1.5 IQR, circles = outliers, dots = participants), and a bracket with the Wilcoxon p-value and
+//! its significance stars; and the preference counts as grouped bars.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use torso_eval::preference::TaskPreference;
+use torso_eval::report::fmt_p;
+use torso_eval::stats::{BoxStats, stars};
+use torso_eval::study::{Study, metric_label};
+use torso_plot::{DrawResult, FAMILY, Figure, style};
+
+/// One panel's data.
+struct Panel {
+    label: String,
+    names: [String; 2],
+    values: [Vec<f64>; 2],
+    boxes: [BoxStats; 2],
+    p: Option<f64>,
+}
+
+/// The figure of one task.
+pub struct StudyFigure {
+    title: String,
+    panels: Vec<Panel>,
+}
+
+/// Panel width in pixels.
+const PANEL_W: u32 = 330;
+
+impl StudyFigure {
+    /// Collects the panels of `task`.
+    pub fn new(task: &str, study: &Study) -> Self {
+        let panels = study
+            .comparisons
+            .iter()
+            .filter(|c| c.task == task)
+            .map(|c| Panel {
+                label: metric_label(&c.metric),
+                names: [c.groups[0].interface.clone(), c.groups[1].interface.clone()],
+                values: [c.groups[0].values.clone(), c.groups[1].values.clone()],
+                boxes: [c.groups[0].boxplot.clone(), c.groups[1].boxplot.clone()],
+                p: c.test.as_ref().map(|t| t.pvalue),
+            })
+            .collect();
+        StudyFigure {
+            title: format!("Task: {task}"),
+            panels,
+        }
+    }
+}
+
+fn panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let all = p.values.iter().flatten().copied();
+    let lo = all.clone().fold(f64::INFINITY, f64::min);
+    let hi = all.fold(f64::NEG_INFINITY, f64::max);
+    let span = if hi > lo { hi - lo } else { lo.abs().max(1.0) };
+    let (y0, y1) = (lo - 0.08 * span, hi + 0.35 * span);
+    let names = p.names.clone();
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(62)
+        .build_cartesian_2d(-0.6f64..1.6f64, y0..y1)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .light_line_style(WHITE)
+        .x_labels(3)
+        .x_label_formatter(&move |x: &f64| {
+            if (x - 0.0).abs() < 1e-9 {
+                names[0].clone()
+            } else if (x - 1.0).abs() < 1e-9 {
+                names[1].clone()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc(p.label.as_str())
+        .axis_desc_style((FAMILY, style::LABEL - 2))
+        .label_style((FAMILY, style::TICK))
+        .draw()?;
+    let half = 0.25;
+    for k in 0..2 {
+        let b = &p.boxes[k];
+        let x = k as f64;
+        let c = style::series(k);
+        chart.draw_series([Rectangle::new(
+            [(x - half, b.q1), (x + half, b.q3)],
+            c.mix(0.35).filled(),
+        )])?;
+        chart.draw_series([Rectangle::new(
+            [(x - half, b.q1), (x + half, b.q3)],
+            c.stroke_width(2),
+        )])?;
+        chart.draw_series([PathElement::new(
+            [(x - half, b.median), (x + half, b.median)],
+            BLACK.stroke_width(3),
+        )])?;
+        for (from, to) in [(b.q1, b.lo), (b.q3, b.hi)] {
+            chart.draw_series([PathElement::new(
+                [(x, from), (x, to)],
+                BLACK.stroke_width(1),
+            )])?;
+            chart.draw_series([PathElement::new(
+                [(x - half / 2.0, to), (x + half / 2.0, to)],
+                BLACK.stroke_width(1),
+            )])?;
+        }
+        chart.draw_series(
+            b.outliers
+                .iter()
+                .map(|&v| Circle::new((x, v), 5, BLACK.stroke_width(1))),
+        )?;
+        // Participants, spread deterministically across the box.
+        let n = p.values[k].len().max(1) as f64;
+        chart.draw_series(p.values[k].iter().enumerate().map(|(i, &v)| {
+            let dx = (i as f64 + 0.5) / n * 1.2 * half - 0.6 * half;
+            Circle::new((x + dx, v), 3, c.filled())
+        }))?;
+    }
+    if let Some(pv) = p.p {
+        let top = hi + 0.12 * span;
+        let tick = 0.04 * span;
+        chart.draw_series([PathElement::new(
+            [(0.0, top - tick), (0.0, top), (1.0, top), (1.0, top - tick)],
+            BLACK.stroke_width(1),
+        )])?;
+        let text = format!("p = {}  {}", fmt_p(pv).trim_start_matches("< "), stars(pv));
+        let text = if pv < 0.0001 {
+            format!("p < 0.0001  {}", stars(pv))
+        } else {
+            text
+        };
+        let st = TextStyle::from((FAMILY, style::TICK).into_font()).pos(
+            plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Bottom,
+            ),
+        );
+        chart.draw_series([Text::new(text, (0.5, top + 0.02 * span), st)])?;
+    }
+    Ok(())
+}
+
+impl Figure for StudyFigure {
+    fn size(&self) -> (u32, u32) {
+        (PANEL_W * self.panels.len().max(1) as u32, 480)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let root = root.titled(&self.title, (FAMILY, style::TITLE))?;
+        let areas = root.split_evenly((1, self.panels.len().max(1)));
+        for (area, p) in areas.iter().zip(&self.panels) {
+            panel(area, p)?;
+        }
+        Ok(())
+    }
+}
+
+/// The experiment-specific questions (the paper's panel c): per task, one group of two bars per
+/// question, the height being the number of participants who gave that interface the higher
+/// (or an equal) score.
+pub struct PreferenceFigure {
+    tasks: Vec<TaskPreference>,
+}
+
+impl PreferenceFigure {
+    /// The figure of all tasks.
+    pub fn new(tasks: &[TaskPreference]) -> Self {
+        PreferenceFigure {
+            tasks: tasks.to_vec(),
+        }
+    }
+}
+
+fn preference_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    t: &TaskPreference,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let nq = t.questions.len();
+    let title = if t.task.is_empty() {
+        "Experiment-specific questions".to_string()
+    } else {
+        format!("Task: {}", t.task)
+    };
+    let labels: Vec<String> = t.questions.iter().map(|q| q.question.clone()).collect();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FAMILY, style::LABEL))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(62)
+        .build_cartesian_2d(
+            -0.6f64..(nq as f64 - 0.4),
+            0.0..(t.participants as f64 * 1.15),
+        )?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .light_line_style(WHITE)
+        .x_labels(nq.max(2) * 2 + 1)
+        .x_label_formatter(&move |x: &f64| {
+            let k = x.round();
+            if (x - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < labels.len() {
+                labels[k as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .y_label_formatter(&|y: &f64| format!("{y:.0}"))
+        .y_desc("participants scoring it higher (ties: both)")
+        .axis_desc_style((FAMILY, style::TICK))
+        .label_style((FAMILY, style::TICK))
+        .draw()?;
+    let w = 0.35;
+    for k in 0..2 {
+        let c = style::series(k);
+        chart
+            .draw_series(t.questions.iter().enumerate().map(|(q, qc)| {
+                let x = q as f64 + if k == 0 { -w } else { 0.0 };
+                Rectangle::new(
+                    [(x + 0.02, 0.0), (x + w - 0.02, qc.counts[k].count as f64)],
+                    c.mix(0.8).filled(),
+                )
+            }))?
+            .label(t.interfaces[k].as_str())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FAMILY, style::TICK))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+impl Figure for PreferenceFigure {
+    fn size(&self) -> (u32, u32) {
+        (560 * self.tasks.len().max(1) as u32, 420)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let areas = root.split_evenly((1, self.tasks.len().max(1)));
+        for (area, t) in areas.iter().zip(&self.tasks) {
+            preference_panel(area, t)?;
+        }
+        Ok(())
+    }
+}
