@@ -7,6 +7,7 @@
 //! renamed, so a failed plot never leaves a half-written file over a good one.
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -142,6 +143,77 @@ fn tmp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()))
 }
 
+/// A chart with `f64` on both axes, the common case.
+pub type F64Chart<'a, 'b, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws axes, tick labels ([`tick`]) and a light grid in the paper style, with axis
+/// descriptions (include units, e.g. `"time t (s)"`).
+pub fn axes<DB: DrawingBackend>(
+    chart: &mut F64Chart<'_, '_, DB>,
+    x_desc: &str,
+    y_desc: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style((FAMILY, style::LABEL))
+        .label_style((FAMILY, style::TICK))
+        .light_line_style(WHITE)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .draw()?;
+    Ok(())
+}
+
+/// Draws the series legend in the paper style at `position`.
+pub fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FAMILY, style::TICK))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+/// Tick labels: up to four decimals, trailing zeros trimmed, never `-0`.
+pub fn tick(x: &f64) -> String {
+    let x = if x.abs() < 1e-9 { 0.0 } else { *x };
+    let s = format!("{x:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// `(lo, hi)` of the finite `values` with 5 % padding; a unit range when there are none, and
+/// ±0.5 around a single value.
+pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() || !hi.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
+    (lo - pad, hi + pad)
+}
+
 /// The paper style: text sizes and a colour cycle that survives greyscale printing.
 pub mod style {
     use plotters::prelude::*;
@@ -206,6 +278,17 @@ mod tests {
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
         // No temporary files left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    #[test]
+    fn ticks_and_ranges() {
+        assert_eq!(tick(&-0.00000001), "0");
+        assert_eq!(tick(&1.5), "1.5");
+        assert_eq!(tick(&2.0), "2");
+        assert_eq!(tick(&-0.25), "-0.25");
+        assert_eq!(padded_range([1.0, 3.0, f64::NAN].into_iter()), (0.9, 3.1));
+        assert_eq!(padded_range([2.0].into_iter()), (1.5, 2.5));
+        assert_eq!(padded_range(std::iter::empty()), (0.0, 1.0));
     }
 
     #[test]

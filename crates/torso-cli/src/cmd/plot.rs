@@ -151,12 +151,6 @@ impl VelocitySpace {
 /// One filled layer of a panel: its raster cells, colour and legend label.
 type Layer<'a> = (&'a [(f64, f64)], RGBColor, &'a str);
 
-/// Tick labels with one decimal and no "-0.0".
-fn tick(x: &f64) -> String {
-    let x = if x.abs() < 1e-9 { 0.0 } else { *x };
-    format!("{x:.1}")
-}
-
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
@@ -172,16 +166,11 @@ where
         .x_label_area_size(45)
         .y_label_area_size(55)
         .build_cartesian_2d(-1.15..1.15, -1.15..1.15)?;
-    chart
-        .configure_mesh()
-        .x_desc("ω / ω_max (angular, + = left)")
-        .y_desc("v / v_max (linear)")
-        .axis_desc_style((FAMILY, style::LABEL))
-        .label_style((FAMILY, style::TICK))
-        .light_line_style(WHITE)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .draw()?;
+    torso_plot::axes(
+        &mut chart,
+        "ω / ω_max (angular, + = left)",
+        "v / v_max (linear)",
+    )?;
     let h = CELL / 2.0;
     for (pts, colour, label) in layers {
         let c = *colour;
@@ -201,13 +190,7 @@ where
         ))?
         .label("boundary")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 12, y)], BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font((FAMILY, style::TICK))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    torso_plot::legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     Ok(())
 }
 

@@ -1,25 +1,12 @@
 //! Figures of `torso design`: the kinematics curves and the force–angle figure of the
 //! support check (measurement, linear regression, body-weight equivalent, as in the paper).
 
-use crate::cmd::sim::figures::tick;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use torso_plot::padded_range as range;
 use torso_plot::{DrawResult, FAMILY, Figure, style};
 use torso_sim::kinematics::KinematicsTable;
 use torso_sim::support::{Measurement, Phase, SupportReport};
-
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
-    (lo - pad, hi + pad)
-}
 
 /// theta and r3 against theta_b.
 pub struct KinematicsFigure<'a> {
@@ -46,15 +33,7 @@ impl Figure for KinematicsFigure<'_> {
             .x_label_area_size(45)
             .y_label_area_size(60)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        c.configure_mesh()
-            .x_desc("bending angle θ_b (deg)")
-            .y_desc("θ (deg)")
-            .axis_desc_style((FAMILY, style::LABEL))
-            .label_style((FAMILY, style::TICK))
-            .light_line_style(WHITE)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .draw()?;
+        torso_plot::axes(&mut c, "bending angle θ_b (deg)", "θ (deg)")?;
         let c0 = style::series(0);
         let c1 = style::series(1);
         c.draw_series(LineSeries::new(
@@ -70,12 +49,7 @@ impl Figure for KinematicsFigure<'_> {
         ))?
         .label(format!("linear, slope {k:.3}"))
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], c1.stroke_width(1)));
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FAMILY, style::TICK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        torso_plot::legend(&mut c, SeriesLabelPosition::UpperLeft)?;
 
         let (y0, y1) = range(rows.iter().map(|r| 1000.0 * r.r3_m));
         let mut c = ChartBuilder::on(&right)
@@ -84,15 +58,7 @@ impl Figure for KinematicsFigure<'_> {
             .x_label_area_size(45)
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        c.configure_mesh()
-            .x_desc("bending angle θ_b (deg)")
-            .y_desc("r3 (mm)")
-            .axis_desc_style((FAMILY, style::LABEL))
-            .label_style((FAMILY, style::TICK))
-            .light_line_style(WHITE)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .draw()?;
+        torso_plot::axes(&mut c, "bending angle θ_b (deg)", "r3 (mm)")?;
         c.draw_series(LineSeries::new(
             rows.iter().map(|r| (r.theta_b_deg, 1000.0 * r.r3_m)),
             c0.stroke_width(2),
@@ -146,15 +112,7 @@ impl Figure for SupportFigure<'_> {
             .x_label_area_size(45)
             .y_label_area_size(65)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        c.configure_mesh()
-            .x_desc("bending angle (deg)")
-            .y_desc("force (N)")
-            .axis_desc_style((FAMILY, style::LABEL))
-            .label_style((FAMILY, style::TICK))
-            .light_line_style(WHITE)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .draw()?;
+        torso_plot::axes(&mut c, "bending angle (deg)", "force (N)")?;
         let blue = style::series(0);
         let brown = style::series(1);
         let green = style::series(2);
@@ -201,12 +159,7 @@ impl Figure for SupportFigure<'_> {
             100.0 * r.overall_share
         ))
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], green.stroke_width(2)));
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FAMILY, style::TICK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        torso_plot::legend(&mut c, SeriesLabelPosition::UpperLeft)?;
         Ok(())
     }
 }

@@ -236,13 +236,7 @@ where
             .label(t.interfaces[k].as_str())
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 12, y + 6)], c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FAMILY, style::TICK))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    torso_plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     Ok(())
 }
 

@@ -14,31 +14,7 @@ pub struct TimeFigure {
     pub integrator: String,
 }
 
-/// `[lo, hi]` of `values` with 5 % padding (and a unit range when flat or empty).
-fn padded(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    if !lo.is_finite() || !hi.is_finite() {
-        return (0.0, 1.0);
-    }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
-    (lo - pad, hi + pad)
-}
-
-/// Tick labels: up to four decimals, trailing zeros trimmed, no "-0".
-pub fn tick(x: &f64) -> String {
-    let x = if x.abs() < 1e-9 { 0.0 } else { *x };
-    let s = format!("{x:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
-    }
-}
+use torso_plot::padded_range as padded;
 
 fn series_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -58,16 +34,7 @@ where
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .axis_desc_style((FAMILY, style::LABEL))
-        .label_style((FAMILY, style::TICK))
-        .light_line_style(WHITE)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .draw()?;
+    torso_plot::axes(&mut chart, x_desc, y_desc)?;
     for (i, (label, pts)) in series.iter().enumerate() {
         let c = style::series(i);
         chart
@@ -76,13 +43,7 @@ where
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], c.stroke_width(2)));
     }
     if series.len() > 1 || series.iter().any(|s| !s.0.is_empty()) {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FAMILY, style::TICK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        torso_plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     }
     Ok(())
 }
