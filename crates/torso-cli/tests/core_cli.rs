@@ -159,3 +159,39 @@ fn bench_reports_json() {
     assert_eq!(v["steps"], 1_000_000);
     assert!(v["map_step_ns"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn sensor_count_follows_the_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(
+        dir.path(),
+        "three.toml",
+        "[fsr]\nlocations = [-1.0, 0.0, 1.0]\n",
+    );
+    let prof = write(
+        dir.path(),
+        "three-rider.toml",
+        "[calibration]\nfsr_offsets_us = [0.0, 0.0, 0.0]\ntheta_b_offset_deg = 0.0\n\
+         alpha = [1.0, 1.0, 1.0]\ndelta_postures = [-0.8, -0.4, 0.0, 0.4, 0.8]\n\
+         beta = [-0.6, -0.2, 0.2, 0.6]\nk_fm = [0.6, 0.8, 1.0, 0.8, 0.6]\n",
+    );
+    let args = ["map", "--config", &cfg, "--profile", &prof];
+    let out = torso(&args, "{\"theta_b_deg\": 30, \"lambda_us\": [0, 0, 40]}\n");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let row: serde_json::Value = serde_json::from_str(text(&out.stdout).trim()).unwrap();
+    assert_eq!(row["delta"], 1.0);
+    assert_eq!(row["w"], 1.0);
+    let out = torso(
+        &args,
+        "{\"theta_b_deg\": 30, \"lambda_us\": [0, 0, 40, 0, 0]}\n",
+    );
+    assert!(!out.status.success());
+    // The five-sensor example profile does not fit a three-sensor device.
+    let five = write(
+        dir.path(),
+        "five.toml",
+        &text(&torso(&["config", "default", "--profile"], "").stdout),
+    );
+    let err = text(&torso(&["config", "check", &cfg, "--profile", &five], "").stderr);
+    assert!(err.contains("calibration.fsr_offsets_us"), "{err}");
+}

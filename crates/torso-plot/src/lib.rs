@@ -6,6 +6,8 @@
 //! writes it to `.svg` or `.png`. Output is written to a temporary file beside the target and
 //! renamed, so a failed plot never leaves a half-written file over a good one.
 
+#![deny(missing_docs)]
+
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;

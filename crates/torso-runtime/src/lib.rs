@@ -4,6 +4,8 @@
 //! default configuration, atomic profile saving, the recorded-frame CSV format and deterministic
 //! replay through the real controller.
 
+#![deny(missing_docs)]
+
 pub mod files;
 pub mod frames;
 pub mod replay;
