@@ -5,7 +5,7 @@
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 use torso_core::config::DeviceConfig;
-use torso_core::controller::{Controller, Inputs};
+use torso_core::controller::Controller;
 use torso_core::profile::ProfileFile;
 use torso_runtime::frames::FrameReader;
 
@@ -19,15 +19,7 @@ fuzz_target!(|data: &[u8]| {
     };
     for frame in reader.take(10_000) {
         let Ok(f) = frame else { break };
-        let inputs = Inputs {
-            fsr_volts: f.fsr.as_deref(),
-            bar: f.bar,
-            base: f.base,
-            button: f.button,
-            estop: f.estop,
-            reset: f.reset,
-        };
-        let o = c.step(&inputs, f.t);
+        let o = c.step(&f.inputs(), f.t);
         assert!(o.v.is_finite() && o.w.is_finite());
         assert!(o.v.abs() <= device.v_max && o.w.abs() <= device.w_max);
     }

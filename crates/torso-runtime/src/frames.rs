@@ -12,6 +12,7 @@ use csv::StringRecord;
 use std::path::{Path, PathBuf};
 use torso_core::Channels;
 use torso_core::bend::Quat;
+use torso_core::controller::Inputs;
 
 /// One row of a recorded stream.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +31,20 @@ pub struct Frame {
     pub estop: bool,
     /// Reset level.
     pub reset: bool,
+}
+
+impl Frame {
+    /// The controller inputs this row carries.
+    pub fn inputs(&self) -> Inputs<'_> {
+        Inputs {
+            fsr_volts: self.fsr.as_deref(),
+            bar: self.bar,
+            base: self.base,
+            button: self.button,
+            estop: self.estop,
+            reset: self.reset,
+        }
+    }
 }
 
 /// A malformed frame file.

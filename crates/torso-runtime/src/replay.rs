@@ -9,7 +9,7 @@ use crate::frames::{FrameError, FrameReader};
 use std::fmt::Write as _;
 use std::path::Path;
 use torso_core::config::{ConfigError, Device};
-use torso_core::controller::{CalibrationEvent, Controller, Inputs, Output};
+use torso_core::controller::{CalibrationEvent, Controller, Output};
 use torso_core::deg_from_rad;
 use torso_core::profile::ProfileFile;
 
@@ -91,15 +91,7 @@ pub fn run(
     for frame in reader {
         let f = frame?;
         rows += 1;
-        let inputs = Inputs {
-            fsr_volts: f.fsr.as_deref(),
-            bar: f.bar,
-            base: f.base,
-            button: f.button,
-            estop: f.estop,
-            reset: f.reset,
-        };
-        let o = c.step(&inputs, f.t);
+        let o = c.step(&f.inputs(), f.t);
         if let Some(e) = &o.event {
             calibrated |= matches!(e, CalibrationEvent::Accepted(_));
             events.push(TimedEvent {
