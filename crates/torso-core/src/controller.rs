@@ -295,11 +295,13 @@ impl Controller {
 
         // IMU samples.
         let mut fresh_imu = false;
+        let mut fresh_bar = false;
         if let Some(q) = inp.bar {
             if plausible_quat(q) {
                 self.bar = q;
                 self.bar_at = Some(now);
                 fresh_imu = true;
+                fresh_bar = true;
             } else {
                 implausible = true;
             }
@@ -327,7 +329,9 @@ impl Controller {
             .as_ref()
             .map_or(0.0, |(_, deg)| crate::rad_from_deg(*deg));
         let theta_b = theta_raw.map(|r| r - offset_rad);
-        if fresh_imu && let Some(th) = theta_raw {
+        // The bending rate is measured between bar (torso) samples: the base may report in
+        // other rows, and counting those as updates would divide a bar step by half its period.
+        if fresh_bar && let Some(th) = theta_raw {
             if let Some((prev, at)) = self.theta_prev
                 && now > at
             {

@@ -472,3 +472,31 @@ fn saf_11_a_fault_aborts_calibration_and_keeps_the_profile() {
     ));
     assert_eq!(rig.c.profile(), before);
 }
+
+#[test]
+fn saf_3_interleaved_imu_rows_do_not_double_the_bending_rate() {
+    // Bar and base report in alternate rows (5 ms apart) while the rider bends at 150°/s,
+    // below the 200°/s fall rate: no emergency stop.
+    let mut rig = Rig::calibrated();
+    rig.dt = 0.005;
+    rig.arm();
+    let mut theta = 0.0;
+    for k in 0..60 {
+        let mut f = Frame::new(theta, FORWARD);
+        f.jump = true;
+        if k % 2 == 1 {
+            theta += 1.5; // 1.5° per 10 ms bar period = 150°/s
+            f.theta_deg = theta;
+            f.base = false;
+        } else {
+            f.bar = false;
+        }
+        let o = rig.step(&f);
+        assert_ne!(
+            o.state,
+            State::Estop,
+            "false fall at step {k}: rate {}",
+            o.theta_rate.to_degrees()
+        );
+    }
+}
