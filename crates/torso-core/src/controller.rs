@@ -20,6 +20,10 @@ use crate::supervisor::{Conditions, Rule, State, Supervisor};
 use crate::timing::StepClock;
 use crate::{Channels, MAX_FSRS, deg_from_rad};
 
+/// The bending rate (SAF-3) is measured over at least this much time (s): two bar samples at
+/// 100 Hz.
+pub const RATE_WINDOW_S: f64 = 0.02;
+
 /// Quaternions whose norm is off by more than this fraction are implausible (SAF-5).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 0.1;
 
@@ -331,14 +335,16 @@ impl Controller {
         let theta_b = theta_raw.map(|r| r - offset_rad);
         // The bending rate is measured between bar (torso) samples: the base may report in
         // other rows, and counting those as updates would divide a bar step by half its period.
+        // It is taken over at least RATE_WINDOW_S of arrival time, so samples that arrive in a
+        // burst (Bluetooth) are not divided by their tiny arrival gaps.
         if fresh_bar && let Some(th) = theta_raw {
-            if let Some((prev, at)) = self.theta_prev
-                && now > at
-            {
-                self.theta_rate = (th - prev) / (now - at);
-            }
-            if self.theta_prev.is_none_or(|(_, at)| now > at) {
-                self.theta_prev = Some((th, now));
+            match self.theta_prev {
+                None => self.theta_prev = Some((th, now)),
+                Some((prev, at)) if now - at >= RATE_WINDOW_S => {
+                    self.theta_rate = (th - prev) / (now - at);
+                    self.theta_prev = Some((th, now));
+                }
+                Some(_) => {}
             }
         }
         let fall = theta_b.is_some_and(|th| libm::fabs(th) > lim.fall_angle_rad)

@@ -126,14 +126,13 @@ fn saf_3_fall_angle_is_an_emergency_stop_and_latches() {
 fn saf_3_fall_rate_is_an_emergency_stop() {
     let mut rig = Rig::calibrated();
     rig.drive(20.0, FORWARD);
-    // 20° → 35° in one 10 ms step: 1500°/s, well under the fall angle.
+    // 20° → 35° in one 10 ms step: 1500°/s, well under the fall angle. The rate is measured
+    // over at least 20 ms, so it is seen within two steps.
     let mut f = Frame::new(35.0, FORWARD);
     f.jump = true;
-    let o = rig.step(&f);
-    assert_eq!(
-        (o.v, o.state, o.rule),
-        (0.0, State::Estop, Some(Rule::Saf3))
-    );
+    let out = [rig.step(&f), rig.step(&f)];
+    let o = out.iter().find(|o| o.state == State::Estop).unwrap();
+    assert_eq!((o.v, o.w, o.rule), (0.0, 0.0, Some(Rule::Saf3)));
 }
 
 #[test]
@@ -499,4 +498,35 @@ fn saf_3_interleaved_imu_rows_do_not_double_the_bending_rate() {
             o.theta_rate.to_degrees()
         );
     }
+}
+
+#[test]
+fn saf_3_a_burst_of_late_imu_samples_is_not_a_fall() {
+    // Bending at 50°/s, the bar IMU stalls for 100 ms, then its five late samples arrive 1 ms
+    // apart (a Bluetooth burst): 0.5° steps over 1 ms would read as 500°/s.
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    let mut theta = 0.0;
+    let mut step = |rig: &mut Rig, dt: f64, bar: bool, dtheta: f64| {
+        theta += dtheta;
+        rig.dt = dt;
+        let mut f = Frame::new(theta, FORWARD);
+        f.jump = true;
+        f.bar = bar;
+        rig.step(&f)
+    };
+    for _ in 0..20 {
+        step(&mut rig, 0.01, true, 0.5);
+    }
+    for _ in 0..9 {
+        step(&mut rig, 0.01, false, 0.0);
+    }
+    for _ in 0..5 {
+        let o = step(&mut rig, 0.001, true, 0.5);
+        assert_ne!(o.state, State::Estop, "rate {}", o.theta_rate.to_degrees());
+    }
+    // A real fall (1000°/s sustained over 20 ms) is still caught.
+    let o = step(&mut rig, 0.01, true, 10.0);
+    let o2 = step(&mut rig, 0.01, true, 10.0);
+    assert!(o.state == State::Estop || o2.state == State::Estop);
 }
