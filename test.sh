@@ -17,3 +17,12 @@ cargo test --workspace --locked
 
 step "torso-core without default features (no_std, no serde)"
 cargo build -p torso-core --no-default-features --locked
+
+# A bare-metal build proves the core needs no std at all; it runs when the target is installed
+# (`rustup target add thumbv7em-none-eabihf`), and is skipped otherwise.
+if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; then
+  step "torso-core for thumbv7em-none-eabihf (bare metal)"
+  cargo build -p torso-core --no-default-features --target thumbv7em-none-eabihf --locked
+else
+  step "torso-core bare-metal build skipped (target thumbv7em-none-eabihf not installed)"
+fi

@@ -22,6 +22,7 @@ fn series_panel<DB: DrawingBackend>(
     x_desc: &str,
     y_desc: &str,
     series: &[(String, Vec<(f64, f64)>)],
+    legend_at: SeriesLabelPosition,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -43,7 +44,7 @@ where
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], c.stroke_width(2)));
     }
     if series.len() > 1 || series.iter().any(|s| !s.0.is_empty()) {
-        torso_plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        torso_plot::legend(&mut chart, legend_at)?;
     }
     Ok(())
 }
@@ -75,6 +76,7 @@ impl Figure for TimeFigure {
             "time t (s)",
             "torso angle θ (deg)",
             &theta,
+            SeriesLabelPosition::UpperRight,
         )?;
         series_panel(
             &right,
@@ -82,6 +84,7 @@ impl Figure for TimeFigure {
             "time t (s)",
             "robot velocity ẋ (m/s)",
             &xdot,
+            SeriesLabelPosition::LowerRight,
         )?;
         Ok(())
     }
@@ -126,6 +129,7 @@ impl Figure for SweepFigure {
             "spring stiffness k_s (N/m)",
             &format!("A_aa ({units})"),
             &[(String::new(), aa)],
+            SeriesLabelPosition::UpperRight,
         )?;
         series_panel(
             &right,
@@ -133,6 +137,7 @@ impl Figure for SweepFigure {
             "spring stiffness k_s (N/m)",
             "delay to 63 % of the velocity step (s)",
             &[(String::new(), delay)],
+            SeriesLabelPosition::UpperRight,
         )?;
         Ok(())
     }
