@@ -29,7 +29,7 @@ pub enum EvalCmd {
 /// Arguments of `torso eval runs`.
 #[derive(Args)]
 pub struct RunsArgs {
-    /// Runs: participant,interface,task[,reference,track,odometry,start,end,metrics].
+    /// Runs: `participant,interface,task[,reference,track,odometry,start,end,metrics]`.
     #[arg(long, value_name = "RUNS.csv")]
     runs: PathBuf,
     /// Metrics table to write; printed on stdout when omitted.
@@ -77,7 +77,7 @@ pub struct StudyArgs {
     /// SUS questionnaires: participant,interface,task,q1..q10 (become metric SUS).
     #[arg(long, value_name = "SUS.csv")]
     sus: Option<PathBuf>,
-    /// Experiment-specific questions: participant,interface[,task],q1..qK.
+    /// Experiment-specific questions: `participant,interface[,task],q1..qK`.
     #[arg(long, value_name = "PREF.csv")]
     preference: Option<PathBuf>,
     /// Output directory (created if missing): report.md, summary.json, one figure per task.

@@ -18,7 +18,7 @@ pub enum StatsCmd {
     Wilcoxon(WilcoxonArgs),
     /// Score SUS questionnaires (columns participant,q1..q10; answers 1-5).
     Sus(SusArgs),
-    /// Count the experiment-specific preference questions (participant,interface[,task],q1..qK).
+    /// Count the experiment-specific preference questions (`participant,interface[,task],q1..qK`).
     Preference(PreferenceArgs),
 }
 
@@ -157,7 +157,7 @@ pub struct SusArgs {
 /// Arguments of `torso stats preference`.
 #[derive(Args)]
 pub struct PreferenceArgs {
-    /// Answers: participant,interface[,task],q1..qK (1-5), one row per participant and interface.
+    /// Answers: `participant,interface[,task],q1..qK` (1-5), one row per participant and interface.
     #[arg(value_name = "ANSWERS.csv")]
     answers: PathBuf,
     /// Output format.
