@@ -416,19 +416,20 @@ impl DirectionCalibration {
     }
 
     /// Feeds a step at `now`: fresh offset-corrected conductances `λ` (before `α`), `None`
-    /// without a new FSR sample, and the bending angle in force (offset removed). Returns the
-    /// computed profile section once the schedule has ended.
+    /// without a new FSR sample, and the bending angle in force (offset removed). `offsets` are
+    /// the neutral offsets in force (`G0_i` in µS, `θ_b0` in degrees), copied into the result.
+    /// Returns the computed profile section once the schedule has ended.
     pub fn update(
         &mut self,
         now: f64,
         lambda_us: Option<&[f64]>,
         theta_b: Option<f64>,
         device: &Device,
-        base: &CalibrationSection,
+        offsets: (&Channels, f64),
     ) -> Option<Result<CalibrationSection, Rejection>> {
         let rel = now - self.t0;
         match slot(rel.max(0.0)) {
-            Slot::Done => Some(self.finish(device, base)),
+            Slot::Done => Some(self.finish(device, offsets)),
             Slot::LeadIn => None,
             Slot::Hold { used: false, .. } => None,
             Slot::Hold { k, used: true } => {
@@ -464,7 +465,7 @@ impl DirectionCalibration {
     fn finish(
         &mut self,
         device: &Device,
-        base: &CalibrationSection,
+        (fsr_offsets_us, theta_b_offset_deg): (&Channels, f64),
     ) -> Result<CalibrationSection, Rejection> {
         let n = self.n;
         if self.count < 5 * MIN_POSTURE_SAMPLES {
@@ -546,8 +547,8 @@ impl DirectionCalibration {
             beta.push((delta[k] + delta[k + 1]) / 2.0).ok();
         }
         let section = CalibrationSection {
-            fsr_offsets_us: base.fsr_offsets_us.clone(),
-            theta_b_offset_deg: base.theta_b_offset_deg,
+            fsr_offsets_us: fsr_offsets_us.clone(),
+            theta_b_offset_deg,
             alpha,
             delta_postures: Channels::from_slice(&delta).unwrap_or_default(),
             beta,

@@ -415,10 +415,13 @@ impl Controller {
                 }
             }
         } else if self.direction_active {
-            let base = self.profile_base();
             let l = fresh_g.then_some(lambda);
             let th = if fresh_imu { theta_b } else { None };
-            match self.direction.update(now, l, th, &self.device, &base) {
+            let result = match &self.offsets {
+                Some((o, th0)) => self.direction.update(now, l, th, &self.device, (o, *th0)),
+                None => Some(Err(Rejection::NeedsNeutral)),
+            };
+            match result {
                 None => cue = self.direction.cue(now),
                 Some(result) => {
                     self.direction_active = false;
@@ -504,15 +507,5 @@ impl Controller {
             cue,
             event,
         }
-    }
-
-    /// The profile section the direction calibration builds on (offsets in force).
-    fn profile_base(&self) -> CalibrationSection {
-        let mut s = ProfileFile::neutral(self.device.fsr_count()).calibration;
-        if let Some((o, th)) = &self.offsets {
-            s.fsr_offsets_us = o.clone();
-            s.theta_b_offset_deg = *th;
-        }
-        s
     }
 }
