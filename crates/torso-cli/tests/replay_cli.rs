@@ -506,3 +506,36 @@ fn replay_is_deterministic() {
     }
     assert_eq!(outs[0], outs[1]);
 }
+
+#[test]
+fn a_profile_that_does_not_fit_the_device_is_named_and_nothing_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(example_profile(dir.path())).unwrap();
+    let bad = dir.path().join("bad-rider.toml");
+    std::fs::write(
+        &bad,
+        good.replace("alpha = [1.0, 1.0, 1.0, 1.0, 1.0]", "alpha = [1.0, 1.0]"),
+    )
+    .unwrap();
+    let mut s = Stream::new();
+    s.hold(&at(0.0, FORWARD), 0.1);
+    let input = dir.path().join("f.csv");
+    std::fs::write(&input, &s.text).unwrap();
+    let output = dir.path().join("out.csv");
+    let out = torso(&[
+        "replay",
+        "--profile",
+        &bad.to_string_lossy(),
+        "--input",
+        &input.to_string_lossy(),
+        "--output",
+        &output.to_string_lossy(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad-rider.toml") && err.contains("calibration.alpha"),
+        "{err}"
+    );
+    assert!(!output.exists());
+}

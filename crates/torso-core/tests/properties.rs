@@ -9,14 +9,9 @@ use torso_core::profile::ProfileFile;
 use torso_core::rad_from_deg as r;
 use torso_core::weights::weights;
 
+/// The default thresholds (SPEC §6), as the validated device config carries them.
 fn thresholds() -> Thresholds {
-    Thresholds {
-        ft: r(3.0),
-        fst: r(40.0),
-        bt: r(-3.0),
-        bm: r(-12.0),
-        bst: r(-20.0),
-    }
+    DeviceConfig::default().validate().unwrap().thresholds
 }
 
 fn mapping() -> Mapping {

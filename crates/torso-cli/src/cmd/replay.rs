@@ -2,11 +2,11 @@
 //! stream's own timestamps and writes every step's command and internals as CSV. Deterministic:
 //! the same input gives byte-identical output.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, anyhow, bail};
 use clap::Args;
 use std::path::PathBuf;
 use torso_core::controller::CalibrationEvent;
-use torso_runtime::replay::run;
+use torso_runtime::replay::{ReplayError, run};
 use torso_runtime::{load_config, read_profile_file, save_profile, write_atomically};
 
 /// Arguments of `torso replay`.
@@ -34,11 +34,12 @@ pub struct ReplayArgs {
 pub fn run_replay(a: ReplayArgs) -> Result<()> {
     let cfg = load_config(a.config.as_deref())?;
     let profile = a.profile.as_deref().map(read_profile_file).transpose()?;
-    if let (Some(p), Some(path)) = (&profile, &a.profile) {
-        p.validate(&cfg.device)
-            .with_context(|| format!("{}", path.display()))?;
-    }
-    let summary = run(&cfg.device, profile.as_ref(), &a.input)?;
+    // The controller validates the profile; name the file when it does not fit the device.
+    let summary =
+        run(&cfg.device, profile.as_ref(), &a.input).map_err(|e| match (e, &a.profile) {
+            (ReplayError::Profile(c), Some(path)) => anyhow!("{}: {c}", path.display()),
+            (e, _) => e.into(),
+        })?;
     for e in &summary.events {
         match &e.event {
             CalibrationEvent::Started(k) => {
