@@ -1,15 +1,13 @@
 #!/usr/bin/env bash
-# The main job: a simulated ride. A synthetic rider's recorded stream (examples/streams/) is
-# replayed through the real controller: calibration by button gestures, then driving. The
-# outputs land in out/: ride.csv (every step's command and internals), rider.toml (the profile
-# the calibration produced) and velocity-space.svg/.png for that profile.
+# The main job: a simulated ride. Ten simulated riders calibrate and ride the paper's figure-8
+# (two slow laps, two fast) with the torso interface, through the real controller, and with
+# the joystick; the comparison is printed and everything lands in out/ride/: per session the
+# controller, odometry and track CSVs, runs.csv (for `torso eval runs`), metrics.csv,
+# summary.json, the figures, and the study report in out/ride/report/.
 set -euo pipefail
 cd "$(dirname "$0")"
-mkdir -p out
 cargo build --release --locked -p torso-cli
 torso="${CARGO_TARGET_DIR:-target}/release/torso"
-$torso replay --input examples/streams/calibrate-then-drive.csv \
-  --output out/ride.csv --save-profile out/rider.toml
-$torso plot velocity-space --profile out/rider.toml --out out/velocity-space.svg
-$torso plot velocity-space --profile out/rider.toml --out out/velocity-space.png
-echo "ride: out/ride.csv  profile: out/rider.toml  figure: out/velocity-space.svg"
+$torso ride --riders 10 --interface both --task path --out out/ride
+$torso eval study --metrics out/ride/metrics.csv --out out/ride/report
+echo "ride: out/ride/  report: out/ride/report/report.md"

@@ -31,6 +31,8 @@ enum Command {
     Bench(cmd::bench::BenchArgs),
     /// Run the controller over a recorded frame stream (CSV) and write its outputs.
     Replay(cmd::replay::ReplayArgs),
+    /// Closed-loop simulation: simulated riders drive the paper's tasks, torso vs joystick.
+    Ride(cmd::ride::RideArgs),
     /// Simulations: the human-robot coupling (stiffness selection).
     #[command(subcommand)]
     Sim(cmd::sim::SimCmd),
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Command::Plot(c) => cmd::plot::run(c),
         Command::Bench(a) => cmd::bench::run(a),
         Command::Replay(a) => cmd::replay::run_replay(a),
+        Command::Ride(a) => cmd::ride::run(a),
         Command::Sim(c) => cmd::sim::run(c),
         Command::Design(c) => cmd::design::run(c),
         Command::Eval(c) => cmd::eval::run(c),

@@ -158,6 +158,7 @@ fn bench_reports_json() {
     let v: serde_json::Value = serde_json::from_str(text(&out.stdout).trim()).unwrap();
     assert_eq!(v["steps"], 1_000_000);
     assert!(v["map_step_ns"].as_f64().unwrap() > 0.0);
+    assert!(v["controller_step_ns"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

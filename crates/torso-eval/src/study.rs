@@ -263,6 +263,9 @@ pub fn metric_label(metric: &str) -> String {
         "A_a_paper" => "A_a as printed, 1/(2T)·Σ (rate-dependent)".into(),
         "A_a_mean" => "A_a mean (m/s² + rad/s²)/2".into(),
         "SUS" => "SUS score (0–100)".into(),
+        "stop_overshoot" => "stop overshoot past the line (m)".into(),
+        "unintended_motion" => "unintended motion while standing (m)".into(),
+        "T_transfer" => "transfer task time (s)".into(),
         other => other.to_string(),
     }
 }

@@ -24,6 +24,7 @@ pub mod linear;
 pub mod metrics;
 pub mod model;
 pub mod profile;
+pub mod ride;
 pub mod run;
 pub mod stiffness;
 pub mod support;

@@ -82,3 +82,38 @@ pub fn run(args: MapArgs) -> Result<()> {
     out.flush().context("stdout: cannot write")?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    /// JSON numbers on stdin must read exactly like the same digits in `torso.toml` (which go
+    /// through Rust's correctly rounded parser): a bending angle given exactly at a threshold
+    /// must fall on the same side of it. serde_json is only exact with `float_roundtrip`.
+    #[test]
+    fn json_numbers_parse_exactly_like_rust() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut mismatches = Vec::new();
+        for _ in 0..20_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            // 17 significant digits, like a threshold printed at full precision.
+            let mantissa = seed % 100_000_000_000_000_000;
+            let text = format!(
+                "{}.{:016}",
+                mantissa / 10_000_000_000_000_000,
+                mantissa % 10_000_000_000_000_000
+            );
+            let json: f64 = serde_json::from_str(&text).expect("a JSON number");
+            let rust: f64 = text.parse().expect("a number");
+            if json.to_bits() != rust.to_bits() {
+                mismatches.push(text);
+            }
+        }
+        assert!(
+            mismatches.is_empty(),
+            "{} differ, e.g. {:?}",
+            mismatches.len(),
+            mismatches.first()
+        );
+    }
+}

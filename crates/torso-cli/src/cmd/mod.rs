@@ -7,5 +7,6 @@ pub mod eval;
 pub mod map;
 pub mod plot;
 pub mod replay;
+pub mod ride;
 pub mod sim;
 pub mod stats;

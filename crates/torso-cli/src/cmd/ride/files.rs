@@ -1,0 +1,222 @@
+//! What `torso ride` writes: per session its recordings (controller, odometry, track, legs and
+//! the calibrated profile), the reference path, `runs.csv` in the format of `torso eval runs`,
+//! the metrics table `metrics.csv` (from `torso eval runs` plus the task metrics) and
+//! `summary.json`. Every file is written whole through a temporary file; nothing is written
+//! before the arguments and inputs were checked.
+
+use super::summary::SessionMetrics;
+use anyhow::{Context, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use torso_core::config::Device;
+use torso_eval::study::MetricRow;
+use torso_runtime::{save_profile, write_atomically};
+use torso_sim::ride::{Session, Task, World};
+
+/// The default world as commented TOML.
+pub fn default_world_toml() -> String {
+    format!(
+        "# torso ride: the simulated world. Every key is optional; these are the defaults.\n\
+         # Which values are sourced and which assumed: see the README (torso ride).\n{}",
+        World::default_toml()
+    )
+}
+
+/// Writes text atomically.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    write_atomically(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Writes `x,y` points.
+pub fn write_xy(path: &Path, points: &[(f64, f64)]) -> Result<()> {
+    let mut s = String::from("x,y\n");
+    for (x, y) in points {
+        let _ = writeln!(s, "{x},{y}");
+    }
+    write_text(path, &s)
+}
+
+/// Creates the output directory and clears what an earlier ride wrote there.
+pub fn prepare_out(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("{}: cannot create the output directory", dir.display()))?;
+    let sessions = dir.join("sessions");
+    if sessions.is_dir() {
+        std::fs::remove_dir_all(&sessions)
+            .with_context(|| format!("{}: cannot clear", sessions.display()))?;
+    }
+    Ok(())
+}
+
+/// The directory of one session, relative to the output directory.
+pub fn session_dir(rider: &str, interface: &str, task: &str) -> PathBuf {
+    PathBuf::from("sessions").join(format!("{rider}-{interface}-{task}"))
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        String::new()
+    }
+}
+
+/// Writes one session's files.
+pub fn write_session(out: &Path, s: &Session, device: &Device) -> Result<()> {
+    let rel = session_dir(
+        &s.spec.traits.id,
+        s.spec.interface.name(),
+        s.spec.task.name(),
+    );
+    let dir = out.join(&rel);
+    std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    let n = device.fsr_count();
+    let mut c = String::from(
+        "t,leg,state,rule,v_cmd,w_cmd,v,w,x,y,heading,theta_b_deg,theta_true_deg,delta,p,tiles",
+    );
+    let torso = s.spec.interface == torso_sim::ride::Interface::Torso;
+    if torso {
+        for i in 1..=n {
+            let _ = write!(c, ",fsr{i}");
+        }
+    }
+    c.push('\n');
+    for (k, r) in s.rows.iter().enumerate() {
+        let leg = s.legs.get(r.leg as usize).map_or("", |l| l.label.as_str());
+        let _ = write!(
+            c,
+            "{},{leg},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.t,
+            r.state.map_or("", |x| x.name()),
+            r.rule.unwrap_or(""),
+            r.v_cmd,
+            r.w_cmd,
+            r.v,
+            r.w,
+            r.x,
+            r.y,
+            r.heading,
+            num(r.theta_b_deg),
+            num(r.theta_true_deg),
+            num(r.delta),
+            r.p,
+            u8::from(r.tiles)
+        );
+        if torso {
+            for v in s.fsr_volts.get(k * n..(k + 1) * n).unwrap_or(&[]) {
+                let _ = write!(c, ",{v}");
+            }
+        }
+        c.push('\n');
+    }
+    write_text(&dir.join("controller.csv"), &c)?;
+
+    let mut legs = String::from("label,start,end,finish,stop_error_m,moved_m,still\n");
+    for l in &s.legs {
+        let _ = writeln!(
+            legs,
+            "{},{},{},{},{},{},{}",
+            l.label,
+            l.start,
+            l.end,
+            l.finish.map_or(String::new(), num),
+            l.stop_error.map_or(String::new(), num),
+            l.moved_m,
+            u8::from(l.still)
+        );
+    }
+    write_text(&dir.join("legs.csv"), &legs)?;
+
+    // Track and odometry: per path set from its start to the finish line (the window of CT,
+    // A_e and A_a), for the other tasks the whole session.
+    let windows: Vec<(String, f64, f64)> = if s.spec.task == Task::Path {
+        s.legs
+            .iter()
+            .filter_map(|l| l.finish.map(|f| (format!("{}-", l.label), l.start, f)))
+            .collect()
+    } else {
+        vec![(String::new(), f64::NEG_INFINITY, f64::INFINITY)]
+    };
+    for (prefix, a, b) in windows {
+        let mut track = String::from("t,x,y\n");
+        let mut odom = String::from("t,v,w\n");
+        for r in s.rows.iter().filter(|r| r.t >= a - 1e-9 && r.t <= b + 1e-9) {
+            let _ = writeln!(track, "{},{},{}", r.t, r.x, r.y);
+            let _ = writeln!(odom, "{},{},{}", r.t, r.v, r.w);
+        }
+        write_text(&dir.join(format!("{prefix}track.csv")), &track)?;
+        write_text(&dir.join(format!("{prefix}odometry.csv")), &odom)?;
+    }
+    if torso && let Some(p) = &s.profile {
+        save_profile(&dir.join("profile.toml"), p)?;
+    }
+    Ok(())
+}
+
+/// Writes `runs.csv` for the path sessions that finished both sets; returns its path.
+pub fn write_runs(out: &Path, sessions: &[SessionMetrics]) -> Result<PathBuf> {
+    let mut s =
+        String::from("participant,interface,task,reference,track,odometry,start,end,metrics\n");
+    for m in sessions.iter().filter(|m| m.task == Task::Path) {
+        let rel = session_dir(&m.rider, m.interface.name(), m.task.name());
+        let dir = rel.to_string_lossy().replace('\\', "/");
+        for (label, _, _) in &m.path_sets {
+            let (odometry, metrics) = match label.as_str() {
+                "slow" => (
+                    format!("{dir}/slow-odometry.csv"),
+                    "A_e A_e_max A_a_paper A_a_mean",
+                ),
+                _ => (String::new(), "CT"),
+            };
+            let _ = writeln!(
+                s,
+                "{},{},path,reference.csv,{dir}/{label}-track.csv,{odometry},,,{metrics}",
+                m.rider,
+                m.interface.name()
+            );
+        }
+    }
+    let path = out.join("runs.csv");
+    write_text(&path, &s)?;
+    Ok(path)
+}
+
+/// Evaluates `runs.csv` with `torso eval runs`, adds the task metrics and writes
+/// `metrics.csv`; returns all rows.
+pub fn write_metrics(
+    out: &Path,
+    runs: &Path,
+    sessions: &[SessionMetrics],
+) -> Result<Vec<MetricRow>> {
+    let has_runs = sessions.iter().any(|m| !m.path_sets.is_empty());
+    let mut rows = if has_runs {
+        torso_eval::runs::evaluate(runs)?
+    } else {
+        Vec::new()
+    };
+    for m in sessions {
+        for (metric, value) in m.task_values() {
+            rows.push(MetricRow {
+                participant: m.rider.clone(),
+                interface: m.interface.name().into(),
+                task: m.task.name().into(),
+                metric: metric.into(),
+                value,
+                file: out.join("metrics.csv"),
+                row: rows.len(),
+                line: rows.len() as u64 + 2,
+            });
+        }
+    }
+    let mut s = String::from("participant,interface,task,metric,value\n");
+    for r in &rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{}",
+            r.participant, r.interface, r.task, r.metric, r.value
+        );
+    }
+    write_text(&out.join("metrics.csv"), &s)?;
+    Ok(rows)
+}

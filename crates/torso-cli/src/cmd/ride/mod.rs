@@ -1,0 +1,323 @@
+//! `torso ride`: the closed loop. Simulated riders drive the simulated device through the real
+//! controller (torso) or the joystick mapping, on the paper's tasks; the metrics come from
+//! `torso-eval`, compared per rider with the Wilcoxon signed-rank test. The model is in
+//! `torso_sim::ride`; this module runs sessions in parallel, writes the recordings, the runs
+//! file for `torso eval runs`, the metrics table and the figures, and prints the comparison.
+
+mod figures;
+mod files;
+mod summary;
+
+use crate::inputs::Format;
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use torso_core::config::Device;
+use torso_core::profile::ProfileFile;
+use torso_core::smoothing::SmoothingMode;
+use torso_runtime::{load_config, read_profile_file};
+use torso_sim::ride::course::Course;
+use torso_sim::ride::{Interface, Session, SessionSpec, Task, Traits, World};
+
+/// Which interfaces to ride.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InterfaceArg {
+    /// The torso control interface.
+    Torso,
+    /// The joystick baseline.
+    Joystick,
+    /// Both, with the same riders (paired).
+    Both,
+}
+
+/// Which tasks.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TaskArg {
+    /// The figure-8: two slow laps, then two fast ones.
+    Path,
+    /// Carrying objects between two tables.
+    Transfer,
+    /// Driving at speed and stopping at a line.
+    Stop,
+    /// All three.
+    All,
+}
+
+/// What `--compare` varies.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CompareArg {
+    /// The command smoothing: `none`, `fir`, `ema`.
+    Smoothing,
+}
+
+/// Arguments of `torso ride`.
+#[derive(Args)]
+pub struct RideArgs {
+    /// Number of simulated riders (P01, P02, …).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    riders: u32,
+    /// Seed: the same seed gives the same riders and the same bytes out.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Interfaces to ride.
+    #[arg(long, value_enum, default_value_t = InterfaceArg::Both)]
+    interface: InterfaceArg,
+    /// Tasks to ride.
+    #[arg(long, value_enum, default_value_t = TaskArg::All)]
+    task: TaskArg,
+    /// Device configuration (torso.toml); the built-in defaults when omitted.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// A rider profile every torso rider uses instead of calibrating.
+    #[arg(long, value_name = "FILE")]
+    profile: Option<PathBuf>,
+    /// The simulated world (ride.toml: [vehicle], [course], [fsr], [imu], [rider],
+    /// [joystick_rider], [torso_rider], [tasks], [faults]); the documented defaults when omitted.
+    #[arg(long, value_name = "FILE")]
+    world: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "out/ride")]
+    out: PathBuf,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Ride the same riders with each variant of a setting and compare.
+    #[arg(long, value_enum)]
+    compare: Option<CompareArg>,
+    /// Write the course's reference path (x,y) to this file and exit.
+    #[arg(long, value_name = "FILE.csv")]
+    export_course: Option<PathBuf>,
+    /// Print the default world (ride.toml) and exit.
+    #[arg(long)]
+    default_world: bool,
+    /// Figure format.
+    #[arg(long, value_enum, default_value_t = FigureFormat::Svg)]
+    figures: FigureFormat,
+}
+
+/// Figure file format.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FigureFormat {
+    /// Scalable vector graphics.
+    Svg,
+    /// Portable network graphics.
+    Png,
+    /// No figures.
+    None,
+}
+
+/// Loads the world file, naming it in errors.
+fn load_world(path: Option<&Path>) -> Result<World> {
+    let Some(path) = path else {
+        return Ok(World::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read the world file", path.display()))?;
+    World::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// The sessions to run, in output order.
+fn specs(a: &RideArgs, world: &World) -> Vec<SessionSpec> {
+    let interfaces: &[Interface] = match a.interface {
+        InterfaceArg::Torso => &[Interface::Torso],
+        InterfaceArg::Joystick => &[Interface::Joystick],
+        InterfaceArg::Both => &[Interface::Torso, Interface::Joystick],
+    };
+    let tasks: &[Task] = match a.task {
+        TaskArg::Path => &[Task::Path],
+        TaskArg::Transfer => &[Task::Transfer],
+        TaskArg::Stop => &[Task::Stop],
+        TaskArg::All => &[Task::Path, Task::Transfer, Task::Stop],
+    };
+    let mut out = Vec::new();
+    for r in 0..a.riders as usize {
+        let traits = Traits::draw(world, a.seed, r);
+        for &task in tasks {
+            for &interface in interfaces {
+                out.push(SessionSpec {
+                    traits: traits.clone(),
+                    interface,
+                    task,
+                    seed: a.seed,
+                });
+            }
+        }
+    }
+    out
+}
+
+fn progress(n: u64, what: &str) -> ProgressBar {
+    if n < 2 {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(n), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} sessions, {eta} left")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+/// Runs every session on all cores. `keep` decides which sessions are returned whole (the
+/// others are reduced to their metrics after `each` has seen them).
+fn simulate(
+    world: &World,
+    device: &Device,
+    profile: Option<&ProfileFile>,
+    specs: &[SessionSpec],
+    label: &str,
+    each: &(dyn Fn(&Session) -> Result<()> + Sync),
+) -> Result<Vec<summary::SessionMetrics>> {
+    let bar = progress(specs.len() as u64, label);
+    let results: Vec<Result<summary::SessionMetrics>> = specs
+        .par_iter()
+        .map(|spec| {
+            let s = torso_sim::ride::run(world, device, spec, profile);
+            each(&s)?;
+            let m = summary::SessionMetrics::of(&s);
+            bar.inc(1);
+            m
+        })
+        .collect();
+    bar.finish_and_clear();
+    results.into_iter().collect()
+}
+
+/// Runs `torso ride`.
+pub fn run(a: RideArgs) -> Result<()> {
+    if a.default_world {
+        print!("{}", files::default_world_toml());
+        return Ok(());
+    }
+    let world = load_world(a.world.as_deref())?;
+    if let Some(path) = &a.export_course {
+        let course = Course::new(&world.course, world.tasks.runout_m);
+        files::write_xy(path, &course.reference())?;
+        eprintln!(
+            "wrote {} (figure-8, {} laps of {:.2} m)",
+            path.display(),
+            world.course.laps,
+            course.lap_length
+        );
+        return Ok(());
+    }
+    let cfg = load_config(a.config.as_deref())?;
+    let profile = a.profile.as_deref().map(read_profile_file).transpose()?;
+    if let (Some(p), Some(path)) = (&profile, &a.profile) {
+        p.validate(&cfg.device)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+    let specs = specs(&a, &world);
+    if let Some(CompareArg::Smoothing) = a.compare {
+        return compare_smoothing(&a, &world, &cfg.device, profile.as_ref(), &specs);
+    }
+    files::prepare_out(&a.out)?;
+    if specs.iter().any(|s| s.task == Task::Path) {
+        let course = Course::new(&world.course, world.tasks.runout_m);
+        files::write_xy(&a.out.join("reference.csv"), &course.reference())?;
+    }
+    let out = a.out.clone();
+    let fig_rider = specs.first().map(|s| s.traits.id.clone());
+    let figure_sessions = std::sync::Mutex::new(Vec::<Session>::new());
+    let writer = |s: &Session| -> Result<()> {
+        files::write_session(&out, s, &cfg.device)?;
+        if Some(&s.spec.traits.id) == fig_rider.as_ref()
+            && let Ok(mut v) = figure_sessions.lock()
+        {
+            v.push(s.clone());
+        }
+        Ok(())
+    };
+    let metrics = simulate(
+        &world,
+        &cfg.device,
+        profile.as_ref(),
+        &specs,
+        "riding",
+        &writer,
+    )?;
+    let runs = files::write_runs(&out, &metrics)?;
+    let table = files::write_metrics(&out, &runs, &metrics)?;
+    let report = summary::Report::build(&metrics, &table)?;
+    files::write_text(&out.join("summary.json"), &report.json().to_string())?;
+    let mut figs = Vec::new();
+    if a.figures != FigureFormat::None {
+        let sessions = figure_sessions.into_inner().unwrap_or_default();
+        let ext = if a.figures == FigureFormat::Png {
+            "png"
+        } else {
+            "svg"
+        };
+        figs = figures::write(&out, &sessions, &cfg.device, &world, ext)?;
+    }
+    match a.format {
+        Format::Json => println!("{}", report.json()),
+        Format::Table => {
+            print!("{}", report.table());
+            println!(
+                "wrote {} ({} sessions; runs.csv, metrics.csv, summary.json{})",
+                out.display(),
+                specs.len(),
+                if figs.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {} figures", figs.len())
+                }
+            );
+            println!(
+                "report: torso eval study --metrics {} --out {}",
+                out.join("metrics.csv").display(),
+                out.join("report").display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn compare_smoothing(
+    a: &RideArgs,
+    world: &World,
+    device: &Device,
+    profile: Option<&ProfileFile>,
+    specs: &[SessionSpec],
+) -> Result<()> {
+    let mut variants = serde_json::Map::new();
+    let mut lines = String::new();
+    for (name, mode) in [
+        ("none", SmoothingMode::None),
+        ("fir", SmoothingMode::Fir),
+        ("ema", SmoothingMode::Ema),
+    ] {
+        let mut d = device.clone();
+        d.smoothing = mode;
+        let Some(delay) = torso_sim::ride::probe::command_delay(&d) else {
+            bail!("smoothing {name}: the ideal rider's step never produced a command");
+        };
+        let metrics = simulate(world, &d, profile, specs, name, &|_| Ok(()))?;
+        let report = summary::Report::build(&metrics, &[])?;
+        lines.push_str(&format!(
+            "smoothing {name:5} command delay {:.3} s (filter alone {:.3} s)\n{}",
+            delay.command_s,
+            delay.smoothed_s,
+            report.table()
+        ));
+        let mut v = serde_json::Map::new();
+        v.insert("command_delay_s".into(), delay.command_s.into());
+        v.insert("smoothing_delay_s".into(), delay.smoothed_s.into());
+        v.insert("interfaces".into(), report.json()["interfaces"].clone());
+        v.insert("wilcoxon".into(), report.json()["wilcoxon"].clone());
+        variants.insert(name.into(), serde_json::Value::Object(v));
+    }
+    match a.format {
+        Format::Json => println!(
+            "{}",
+            serde_json::json!({"compare": "smoothing", "variants": variants})
+        ),
+        Format::Table => print!("{lines}"),
+    }
+    Ok(())
+}

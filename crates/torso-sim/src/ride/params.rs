@@ -1,0 +1,684 @@
+//! Every parameter of the ride simulation, with its default and where that default comes from.
+//!
+//! A world file (`ride.toml`) has the sections `[vehicle]`, `[course]`, `[fsr]`, `[imu]`,
+//! `[rider]`, `[joystick_rider]`, `[torso_rider]`, `[tasks]` and `[faults]`; every key is
+//! optional and defaults as documented here. Unknown keys are errors, and [`World::validate`]
+//! names the dotted key of the first value out of range. Each field's doc says whether its
+//! default is *sourced* (from the paper, the issue that specified the model, or a datasheet) or
+//! *assumed* (a modelling choice of this project).
+
+use serde::{Deserialize, Serialize};
+
+/// A parameter out of range: the dotted key and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{key}`: expected {expected}, found {found}")]
+pub struct ParamError {
+    /// Dotted key, e.g. `course.radius_m`.
+    pub key: String,
+    /// What the value must be.
+    pub expected: String,
+    /// The value found.
+    pub found: String,
+}
+
+/// The differential-drive device with its low-level velocity loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Low-level velocity loop: first-order lag (s). Sourced (issue 8).
+    pub lag_s: f64,
+    /// Dead time of the low-level loop (s). Sourced (issue 8).
+    pub dead_time_s: f64,
+    /// Linear slew limit of the wheels (m/s²). Sourced (Qolo code: 2.01 m/s²).
+    pub max_accel_mps2: f64,
+    /// Angular slew limit (rad/s²). Sourced (Qolo code: 7.35 rad/s²).
+    pub max_angular_accel_radps2: f64,
+    /// Distance between the wheels (m). Sourced (Qolo code: half-track 0.274 m).
+    pub track_m: f64,
+    /// Wheel radius (m). Sourced (Qolo code).
+    pub wheel_radius_m: f64,
+    /// Hardware top speed of a wheel (m/s). Sourced (1200 rpm / gear 12.64 · 0.152 m ≈ 1.51).
+    pub top_speed_mps: f64,
+    /// Mass with rider (kg). Sourced (issue 8); used for the tile shake's heave.
+    pub mass_kg: f64,
+    /// Wheelbase used for the pitch caused by a tile edge (m). Assumed.
+    pub wheelbase_m: f64,
+    /// Time constant of the tyres smoothing a tile edge (s). Assumed.
+    pub tyre_tau_s: f64,
+}
+
+impl Default for VehicleParams {
+    fn default() -> Self {
+        VehicleParams {
+            lag_s: 0.15,
+            dead_time_s: 0.02,
+            max_accel_mps2: 2.0,
+            max_angular_accel_radps2: 7.35,
+            track_m: 0.548,
+            wheel_radius_m: 0.152,
+            top_speed_mps: 1.51,
+            mass_kg: 120.0,
+            wheelbase_m: 0.5,
+            tyre_tau_s: 0.02,
+        }
+    }
+}
+
+/// Which straight of the figure-8 carries the tiles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TilesOn {
+    /// The first straight (where the lap starts).
+    Bottom,
+    /// The middle straight (driven twice per lap).
+    Middle,
+    /// The last straight.
+    Top,
+    /// No tiles.
+    None,
+}
+
+/// The figure-8 course: three straight lines and four half-circles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CourseParams {
+    /// Length of each straight (m). Assumed: chosen so the joystick riders' fast set takes
+    /// about the paper's 115 s (the paper gives no size).
+    pub straight_m: f64,
+    /// Radius of the half-circles (m); the straights are `2·radius` apart. Assumed.
+    pub radius_m: f64,
+    /// Laps per set. Sourced (paper: two trials).
+    pub laps: u32,
+    /// Which straight carries the tiles (`bottom`, `middle`, `top` or `none`). Assumed (the
+    /// paper: "along a part of the path").
+    pub tiles_on: TilesOn,
+    /// Length of the tiled stretch, centred on that straight (m). Assumed.
+    pub tiles_length_m: f64,
+    /// Tile height (m). Sourced (paper: 0.5 cm).
+    pub tile_height_m: f64,
+    /// Tile length (m), followed by an equal gap. Sourced (paper: 30 cm; the gap is assumed).
+    pub tile_length_m: f64,
+    /// Spacing of the reference path's points (m). Assumed.
+    pub point_spacing_m: f64,
+}
+
+impl Default for CourseParams {
+    fn default() -> Self {
+        CourseParams {
+            straight_m: 7.3,
+            radius_m: 1.5,
+            laps: 2,
+            tiles_on: TilesOn::Top,
+            tiles_length_m: 4.0,
+            tile_height_m: 0.005,
+            tile_length_m: 0.3,
+            point_spacing_m: 0.05,
+        }
+    }
+}
+
+/// The FSR array under the rider's trunk and its read-out.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FsrParams {
+    /// Conductance per newton on a sensor (µS/N). Assumed (order of the FSR 408 datasheet's
+    /// conductance–force line).
+    pub us_per_n: f64,
+    /// Part-to-part sensitivity spread (fraction, uniform ±). Sourced (issue 8: ±6 %).
+    pub sensitivity_spread: f64,
+    /// Sample-to-sample repeatability (fraction, uniform ±). Sourced (issue 8: ±2 %).
+    pub repeatability: f64,
+    /// Hysteresis: the reading on unloading stays up to this fraction above loading. Sourced
+    /// (issue 8: 10 %).
+    pub hysteresis: f64,
+    /// Creep per decade of time under load (fraction). Sourced (FSR datasheets: ~5 %/decade).
+    pub creep_per_decade: f64,
+    /// Whether creep is modelled.
+    pub creep: bool,
+    /// Width (standard deviation) of the trunk's pressure footprint, in sensor-span units (the
+    /// span is `[-1, 1]`). Assumed.
+    pub footprint_sigma: f64,
+    /// Force on the support while relaxed and upright (N). Assumed.
+    pub rest_force_n: f64,
+    /// Extra force per degree of forward bending (N/°). Assumed.
+    pub force_per_deg_n: f64,
+    /// ADC noise on each divider voltage (V, standard deviation). Assumed (ADS1256: µV).
+    pub adc_noise_v: f64,
+}
+
+impl Default for FsrParams {
+    fn default() -> Self {
+        FsrParams {
+            us_per_n: 4.0,
+            sensitivity_spread: 0.06,
+            repeatability: 0.02,
+            hysteresis: 0.10,
+            creep_per_decade: 0.05,
+            creep: true,
+            footprint_sigma: 0.3,
+            rest_force_n: 8.0,
+            force_per_deg_n: 1.5,
+            adc_noise_v: 1e-4,
+        }
+    }
+}
+
+/// The two IMUs and their Bluetooth link.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImuParams {
+    /// Sample rate of each IMU (Hz). Assumed (LPMS-B2 streams up to 400 Hz).
+    pub rate_hz: f64,
+    /// Orientation white noise per axis (°, standard deviation). Assumed.
+    pub noise_deg: f64,
+    /// Random walk of the tilt bias (°/√s). Assumed.
+    pub bias_walk_deg_per_sqrt_s: f64,
+    /// Tilt error of the base IMU per m/s² of forward acceleration (°/(m/s²)), low-passed by
+    /// the filter below. Assumed (an AHRS mistaking acceleration for tilt).
+    pub tilt_error_deg_per_mps2: f64,
+    /// Time constant of that tilt error (s). Assumed.
+    pub tilt_error_tau_s: f64,
+    /// Roll of the bar per unit of lateral COP (°), seen by the bar IMU. Assumed.
+    pub roll_per_delta_deg: f64,
+    /// Bluetooth latency (s). Sourced (issue 8: 20 ms).
+    pub latency_s: f64,
+    /// Extra latency, uniform in `[0, jitter]` (s); samples stay in order. Sourced (15 ms).
+    pub jitter_s: f64,
+    /// Probability that a sample is lost. Sourced (issue 8: 0.5 %).
+    pub loss: f64,
+    /// Mean time between link gaps (s); 0 turns gaps off. Assumed (issue 8: "occasional").
+    pub gap_every_s: f64,
+    /// Shortest gap (s). Sourced (issue 8: 50 ms).
+    pub gap_min_s: f64,
+    /// Longest gap (s). Sourced (issue 8: 100 ms).
+    pub gap_max_s: f64,
+}
+
+impl Default for ImuParams {
+    fn default() -> Self {
+        ImuParams {
+            rate_hz: 100.0,
+            noise_deg: 0.1,
+            bias_walk_deg_per_sqrt_s: 0.01,
+            tilt_error_deg_per_mps2: 0.5,
+            tilt_error_tau_s: 1.0,
+            roll_per_delta_deg: 10.0,
+            latency_s: 0.02,
+            jitter_s: 0.015,
+            loss: 0.005,
+            gap_every_s: 120.0,
+            gap_min_s: 0.05,
+            gap_max_s: 0.10,
+        }
+    }
+}
+
+/// What every rider shares: guidance and the spread between riders.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RiderParams {
+    /// Pure-pursuit look-ahead time (s). Sourced (issue 8: about 1 s).
+    pub lookahead_s: f64,
+    /// Shortest look-ahead (m). Sourced (issue 8: 0.75 m).
+    pub lookahead_min_m: f64,
+    /// Comfortable lateral acceleration (m/s²). Assumed.
+    pub lateral_accel_mps2: f64,
+    /// Comfortable braking the rider plans with (m/s²). Assumed.
+    pub brake_mps2: f64,
+    /// Speed of the slow laps (m/s). Assumed (the paper says "constant slow speed").
+    pub slow_speed_mps: f64,
+    /// "As fast as they can": the share of the interface's top speed riders aim for on the
+    /// fast laps (times the rider's speed factor, at most 1). Assumed.
+    pub fast_fraction: f64,
+    /// Spread of time constants and delays between riders (fraction, uniform ±). Sourced (±20 %).
+    pub tau_spread: f64,
+    /// Spread of noise levels (fraction, uniform ±). Sourced (±30 %).
+    pub noise_spread: f64,
+    /// Spread of preferred speeds (fraction, uniform ±). Sourced (±10 %).
+    pub speed_spread: f64,
+    /// How wrong the rider's sense of where the device is relative to the path can be (m,
+    /// standard deviation of a slow lateral drift; the floor tape is under the device). Fitted
+    /// to the paper's joystick cross error `A_e`.
+    pub perception_sd_m: f64,
+    /// Correlation time of that drift (s). Assumed.
+    pub perception_tau_s: f64,
+    /// Gain of the rider's correction on perceived speed and turn rate: the rider asks for
+    /// `want + gain·(want − actual)`, clamped to the interface. Assumed.
+    pub velocity_feedback: f64,
+    /// Time the rider (or an assistant) takes to press reset after a latched fault (s). Assumed.
+    pub reset_after_s: f64,
+}
+
+impl Default for RiderParams {
+    fn default() -> Self {
+        RiderParams {
+            lookahead_s: 1.0,
+            lookahead_min_m: 0.75,
+            lateral_accel_mps2: 0.8,
+            brake_mps2: 0.8,
+            slow_speed_mps: 0.4,
+            fast_fraction: 0.92,
+            tau_spread: 0.2,
+            noise_spread: 0.3,
+            speed_spread: 0.1,
+            perception_sd_m: 0.13,
+            perception_tau_s: 2.0,
+            velocity_feedback: 0.5,
+            reset_after_s: 2.0,
+        }
+    }
+}
+
+/// The joystick rider's interface layer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct JoystickRiderParams {
+    /// Visuomotor delay (s). Sourced (issue 8: 0.20 s).
+    pub delay_s: f64,
+    /// Neuromuscular natural frequency (rad/s). Sourced (issue 8: 10.5 rad/s).
+    pub natural_radps: f64,
+    /// Neuromuscular damping ratio. Sourced (issue 8: 0.25).
+    pub damping: f64,
+    /// Signal-dependent noise (fraction of the command, standard deviation). Sourced (5 %).
+    pub noise_fraction: f64,
+    /// Noise floor (fraction of full deflection, standard deviation). Assumed.
+    pub noise_floor: f64,
+    /// Correlation time of the hand's noise (s): an Ornstein–Uhlenbeck drift on each axis
+    /// rather than white noise, which the neuromuscular lag would filter away. Assumed; fitted
+    /// with `noise_floor` to the paper's joystick cross error.
+    pub noise_tau_s: f64,
+    /// Noise multiplier while one hand carries an object (transfer task). Assumed.
+    pub carrying_noise_factor: f64,
+}
+
+impl Default for JoystickRiderParams {
+    fn default() -> Self {
+        JoystickRiderParams {
+            delay_s: 0.20,
+            natural_radps: 10.5,
+            damping: 0.25,
+            noise_fraction: 0.05,
+            noise_floor: 0.01,
+            noise_tau_s: 0.5,
+            carrying_noise_factor: 2.0,
+        }
+    }
+}
+
+/// The torso rider's interface layer and body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TorsoRiderParams {
+    /// Delay from intent to trunk command (s). Sourced (issue 8: 0.30 s).
+    pub delay_s: f64,
+    /// Trunk lag (first order, s). Sourced (issue 8: about 0.3 s).
+    pub trunk_tau_s: f64,
+    /// Largest bending rate the rider uses (°/s). Sourced (issue 8: near 90 °/s).
+    pub max_lean_rate_deg_s: f64,
+    /// Largest lateral rate of the pressure centre (span units per second). Assumed.
+    pub max_lateral_rate: f64,
+    /// Standard deviation of the rider's internal-model error in δ (span units), drawn once
+    /// per rider. Assumed.
+    pub delta_error_sd: f64,
+    /// Sway of the bending angle (°, standard deviation of a 1 s Ornstein–Uhlenbeck process).
+    /// Assumed.
+    pub sway_theta_deg: f64,
+    /// Sway of the pressure centre (span units, same process). Assumed.
+    pub sway_delta: f64,
+    /// Where the rider puts the trunk for the five calibration postures, as a fraction of the
+    /// outermost sensor (SC..SCC at `-reach, -reach/2, 0, reach/2, reach`). Assumed.
+    pub reach: f64,
+    /// The rider's largest bend in the five postures, SC..SCC (°). Assumed (the forward value
+    /// is the paper's `θ_FM_d`).
+    pub max_bend_deg: [f64; 5],
+    /// Bend beyond `θ_FM` the rider uses at full speed (°). Assumed.
+    pub full_speed_margin_deg: f64,
+    /// Natural frequency of the trunk on the compliant bar under the rider's muscle tone
+    /// (rad/s). Assumed.
+    pub trunk_natural_radps: f64,
+    /// Damping ratio of that trunk dynamics. Assumed.
+    pub trunk_damping: f64,
+    /// Upper-body mass (kg). Sourced (paper Appendix: 32.7 kg).
+    pub upper_body_kg: f64,
+    /// Height of the upper body's centre of mass above the pivot (m). Sourced (Appendix: 0.25).
+    pub upper_body_l_m: f64,
+}
+
+impl Default for TorsoRiderParams {
+    fn default() -> Self {
+        TorsoRiderParams {
+            delay_s: 0.30,
+            trunk_tau_s: 0.30,
+            max_lean_rate_deg_s: 90.0,
+            max_lateral_rate: 3.0,
+            delta_error_sd: 0.05,
+            sway_theta_deg: 0.6,
+            sway_delta: 0.03,
+            reach: 0.95,
+            max_bend_deg: [15.0, 20.0, 25.0, 20.0, 15.0],
+            full_speed_margin_deg: 2.0,
+            trunk_natural_radps: 12.0,
+            trunk_damping: 0.7,
+            upper_body_kg: 32.7,
+            upper_body_l_m: 0.25,
+        }
+    }
+}
+
+/// The three tasks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TaskParams {
+    /// Pause between the slow and the fast set, the device at rest (s). Assumed.
+    pub pause_s: f64,
+    /// Run-out after the finish line, where the rider brakes (m). Assumed.
+    pub runout_m: f64,
+    /// Distance between the two tables of the transfer task (m). Assumed.
+    pub table_distance_m: f64,
+    /// Objects carried (the paper: a 5 kg box, 3 books, a bottle of water).
+    pub objects: u32,
+    /// Time spent standing at a table to pick up or put down an object (s). Assumed.
+    pub handling_s: f64,
+    /// Forward bend caused by reaching to a table (°, per rider ±50 %). Assumed.
+    pub reach_bend_deg: f64,
+    /// Lateral shift of the pressure centre when the head turns (span units). Assumed.
+    pub head_turn_delta: f64,
+    /// Mass of the heavy box (kg). Sourced (paper: 5 kg).
+    pub box_kg: f64,
+    /// Extra forward bend while carrying the box (° per kg). Assumed.
+    pub box_bend_deg_per_kg: f64,
+    /// Distance from the start to the stop line (m). Assumed.
+    pub stop_line_m: f64,
+    /// Stop trials per rider. Assumed.
+    pub stop_trials: u32,
+    /// Time the device must be at rest before a stop trial is scored (s). Assumed.
+    pub settle_s: f64,
+    /// Longest time a session may take before it is abandoned (s). Assumed.
+    pub timeout_s: f64,
+}
+
+impl Default for TaskParams {
+    fn default() -> Self {
+        TaskParams {
+            pause_s: 5.0,
+            runout_m: 2.0,
+            table_distance_m: 3.0,
+            objects: 3,
+            handling_s: 5.0,
+            reach_bend_deg: 4.0,
+            head_turn_delta: 0.25,
+            box_kg: 5.0,
+            box_bend_deg_per_kg: 0.4,
+            stop_line_m: 6.0,
+            stop_trials: 3,
+            settle_s: 1.0,
+            timeout_s: 900.0,
+        }
+    }
+}
+
+/// Faults injected on purpose (tests and demonstrations); all off by default.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FaultParams {
+    /// The rider falls forward at this session time (s).
+    pub fall_at_s: Option<f64>,
+    /// The bar IMU stops streaming at this session time (s).
+    pub bar_imu_dropout_at_s: Option<f64>,
+    /// The rider never calibrates (never presses the button).
+    pub skip_calibration: bool,
+}
+
+/// The whole simulated world.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct World {
+    /// The device.
+    pub vehicle: VehicleParams,
+    /// The course.
+    pub course: CourseParams,
+    /// The FSR array.
+    pub fsr: FsrParams,
+    /// The IMUs and their link.
+    pub imu: ImuParams,
+    /// Riders: guidance and spread.
+    pub rider: RiderParams,
+    /// Joystick riders.
+    pub joystick_rider: JoystickRiderParams,
+    /// Torso riders.
+    pub torso_rider: TorsoRiderParams,
+    /// Tasks.
+    pub tasks: TaskParams,
+    /// Injected faults.
+    pub faults: FaultParams,
+}
+
+struct Check<'a> {
+    section: &'a str,
+}
+
+impl Check<'_> {
+    fn err(&self, key: &str, expected: &str, found: impl ToString) -> ParamError {
+        ParamError {
+            key: format!("{}.{key}", self.section),
+            expected: expected.to_string(),
+            found: found.to_string(),
+        }
+    }
+    fn positive(&self, key: &str, v: f64) -> Result<(), ParamError> {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(key, "a finite number greater than 0", v))
+        }
+    }
+    fn non_negative(&self, key: &str, v: f64) -> Result<(), ParamError> {
+        if v >= 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(key, "a finite number, 0 or more", v))
+        }
+    }
+    fn fraction(&self, key: &str, v: f64) -> Result<(), ParamError> {
+        if (0.0..1.0).contains(&v) {
+            Ok(())
+        } else {
+            Err(self.err(key, "a fraction in [0, 1)", v))
+        }
+    }
+}
+
+impl World {
+    /// Reads a world from TOML text; unknown keys and wrong types are errors with the parser's
+    /// line and key. The values are then checked with [`World::validate`].
+    pub fn from_toml(text: &str) -> Result<World, String> {
+        let w: World = toml::from_str(text).map_err(|e| e.to_string())?;
+        w.validate().map_err(|e| e.to_string())?;
+        Ok(w)
+    }
+
+    /// The defaults as TOML.
+    pub fn default_toml() -> String {
+        toml::to_string(&World::default()).unwrap_or_default()
+    }
+
+    /// Checks every value; the first problem names its dotted key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let c = Check { section: "vehicle" };
+        let v = &self.vehicle;
+        c.positive("lag_s", v.lag_s)?;
+        c.non_negative("dead_time_s", v.dead_time_s)?;
+        if v.dead_time_s > 1.0 {
+            return Err(c.err("dead_time_s", "at most 1 s", v.dead_time_s));
+        }
+        c.positive("max_accel_mps2", v.max_accel_mps2)?;
+        c.positive("max_angular_accel_radps2", v.max_angular_accel_radps2)?;
+        c.positive("track_m", v.track_m)?;
+        c.positive("wheel_radius_m", v.wheel_radius_m)?;
+        c.positive("top_speed_mps", v.top_speed_mps)?;
+        c.positive("mass_kg", v.mass_kg)?;
+        c.positive("wheelbase_m", v.wheelbase_m)?;
+        c.positive("tyre_tau_s", v.tyre_tau_s)?;
+
+        let c = Check { section: "course" };
+        let k = &self.course;
+        c.positive("straight_m", k.straight_m)?;
+        if !(k.radius_m >= 0.5 && k.radius_m <= 50.0) {
+            return Err(c.err("radius_m", "a radius from 0.5 to 50 m", k.radius_m));
+        }
+        if !(1..=20).contains(&k.laps) {
+            return Err(c.err("laps", "1 to 20 laps", k.laps));
+        }
+        c.non_negative("tiles_length_m", k.tiles_length_m)?;
+        if k.tiles_length_m > k.straight_m {
+            return Err(c.err(
+                "tiles_length_m",
+                &format!("at most `course.straight_m` ({} m)", k.straight_m),
+                k.tiles_length_m,
+            ));
+        }
+        c.non_negative("tile_height_m", k.tile_height_m)?;
+        if k.tile_height_m > 0.05 {
+            return Err(c.err("tile_height_m", "at most 0.05 m", k.tile_height_m));
+        }
+        c.positive("tile_length_m", k.tile_length_m)?;
+        if !(k.point_spacing_m >= 0.005 && k.point_spacing_m <= 0.5) {
+            return Err(c.err(
+                "point_spacing_m",
+                "a spacing from 0.005 to 0.5 m",
+                k.point_spacing_m,
+            ));
+        }
+
+        let c = Check { section: "fsr" };
+        let f = &self.fsr;
+        c.positive("us_per_n", f.us_per_n)?;
+        c.fraction("sensitivity_spread", f.sensitivity_spread)?;
+        c.fraction("repeatability", f.repeatability)?;
+        c.fraction("hysteresis", f.hysteresis)?;
+        c.fraction("creep_per_decade", f.creep_per_decade)?;
+        c.positive("footprint_sigma", f.footprint_sigma)?;
+        c.non_negative("rest_force_n", f.rest_force_n)?;
+        c.non_negative("force_per_deg_n", f.force_per_deg_n)?;
+        c.non_negative("adc_noise_v", f.adc_noise_v)?;
+
+        let c = Check { section: "imu" };
+        let m = &self.imu;
+        if !(m.rate_hz >= 10.0 && m.rate_hz <= 1000.0) {
+            return Err(c.err("rate_hz", "a rate from 10 to 1000 Hz", m.rate_hz));
+        }
+        c.non_negative("noise_deg", m.noise_deg)?;
+        c.non_negative("bias_walk_deg_per_sqrt_s", m.bias_walk_deg_per_sqrt_s)?;
+        c.non_negative("tilt_error_deg_per_mps2", m.tilt_error_deg_per_mps2)?;
+        c.positive("tilt_error_tau_s", m.tilt_error_tau_s)?;
+        c.non_negative("roll_per_delta_deg", m.roll_per_delta_deg)?;
+        c.non_negative("latency_s", m.latency_s)?;
+        c.non_negative("jitter_s", m.jitter_s)?;
+        c.fraction("loss", m.loss)?;
+        c.non_negative("gap_every_s", m.gap_every_s)?;
+        c.non_negative("gap_min_s", m.gap_min_s)?;
+        if !(m.gap_max_s >= m.gap_min_s && m.gap_max_s.is_finite()) {
+            return Err(c.err(
+                "gap_max_s",
+                &format!("a value at least `imu.gap_min_s` ({})", m.gap_min_s),
+                m.gap_max_s,
+            ));
+        }
+
+        let c = Check { section: "rider" };
+        let r = &self.rider;
+        c.positive("lookahead_s", r.lookahead_s)?;
+        c.positive("lookahead_min_m", r.lookahead_min_m)?;
+        c.positive("lateral_accel_mps2", r.lateral_accel_mps2)?;
+        c.positive("brake_mps2", r.brake_mps2)?;
+        c.positive("slow_speed_mps", r.slow_speed_mps)?;
+        if !(r.fast_fraction > 0.0 && r.fast_fraction <= 1.0) {
+            return Err(c.err("fast_fraction", "a fraction in (0, 1]", r.fast_fraction));
+        }
+        c.fraction("tau_spread", r.tau_spread)?;
+        c.fraction("noise_spread", r.noise_spread)?;
+        c.fraction("speed_spread", r.speed_spread)?;
+        c.non_negative("reset_after_s", r.reset_after_s)?;
+        c.non_negative("perception_sd_m", r.perception_sd_m)?;
+        c.positive("perception_tau_s", r.perception_tau_s)?;
+        if !(0.0..=3.0).contains(&r.velocity_feedback) {
+            return Err(c.err(
+                "velocity_feedback",
+                "a gain from 0 to 3",
+                r.velocity_feedback,
+            ));
+        }
+
+        let c = Check {
+            section: "joystick_rider",
+        };
+        let j = &self.joystick_rider;
+        c.non_negative("delay_s", j.delay_s)?;
+        c.positive("natural_radps", j.natural_radps)?;
+        c.positive("damping", j.damping)?;
+        c.non_negative("noise_fraction", j.noise_fraction)?;
+        c.non_negative("noise_floor", j.noise_floor)?;
+        c.positive("noise_tau_s", j.noise_tau_s)?;
+        c.non_negative("carrying_noise_factor", j.carrying_noise_factor)?;
+
+        let c = Check {
+            section: "torso_rider",
+        };
+        let t = &self.torso_rider;
+        c.non_negative("delay_s", t.delay_s)?;
+        c.positive("trunk_tau_s", t.trunk_tau_s)?;
+        c.positive("max_lean_rate_deg_s", t.max_lean_rate_deg_s)?;
+        c.positive("max_lateral_rate", t.max_lateral_rate)?;
+        c.non_negative("delta_error_sd", t.delta_error_sd)?;
+        c.non_negative("sway_theta_deg", t.sway_theta_deg)?;
+        c.non_negative("sway_delta", t.sway_delta)?;
+        if !(t.reach > 0.2 && t.reach <= 1.5) {
+            return Err(c.err("reach", "a fraction from 0.2 to 1.5", t.reach));
+        }
+        for (i, b) in t.max_bend_deg.iter().enumerate() {
+            if !(*b > 3.0 && *b < 40.0) {
+                return Err(c.err(
+                    &format!("max_bend_deg[{i}]"),
+                    "a bend between 3° and 40° (inside the mapping's thresholds)",
+                    b,
+                ));
+            }
+        }
+        c.non_negative("full_speed_margin_deg", t.full_speed_margin_deg)?;
+        c.positive("trunk_natural_radps", t.trunk_natural_radps)?;
+        c.positive("trunk_damping", t.trunk_damping)?;
+        c.positive("upper_body_kg", t.upper_body_kg)?;
+        c.positive("upper_body_l_m", t.upper_body_l_m)?;
+
+        let c = Check { section: "tasks" };
+        let k = &self.tasks;
+        c.non_negative("pause_s", k.pause_s)?;
+        c.positive("runout_m", k.runout_m)?;
+        c.positive("table_distance_m", k.table_distance_m)?;
+        if !(1..=20).contains(&k.objects) {
+            return Err(c.err("objects", "1 to 20 objects", k.objects));
+        }
+        c.positive("handling_s", k.handling_s)?;
+        c.non_negative("reach_bend_deg", k.reach_bend_deg)?;
+        c.non_negative("head_turn_delta", k.head_turn_delta)?;
+        c.non_negative("box_kg", k.box_kg)?;
+        c.non_negative("box_bend_deg_per_kg", k.box_bend_deg_per_kg)?;
+        c.positive("stop_line_m", k.stop_line_m)?;
+        if !(1..=50).contains(&k.stop_trials) {
+            return Err(c.err("stop_trials", "1 to 50 trials", k.stop_trials));
+        }
+        c.positive("settle_s", k.settle_s)?;
+        c.positive("timeout_s", k.timeout_s)?;
+
+        let c = Check { section: "faults" };
+        for (key, v) in [
+            ("fall_at_s", self.faults.fall_at_s),
+            ("bar_imu_dropout_at_s", self.faults.bar_imu_dropout_at_s),
+        ] {
+            if let Some(v) = v {
+                c.non_negative(key, v)?;
+            }
+        }
+        Ok(())
+    }
+}

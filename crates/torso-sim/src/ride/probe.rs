@@ -1,0 +1,102 @@
+//! Measurements of the controller alone, with an ideal rider: the command delay, the time from
+//! a step of intent at the sensors to 63 % of the resulting command, through `Controller::step`
+//! with the device's smoothing and limits.
+
+use crate::ride::sensors::quat_rpy;
+use torso_core::bend::Quat;
+use torso_core::config::Device;
+use torso_core::controller::{Controller, Inputs};
+use torso_core::profile::ProfileFile;
+
+/// How fast the ideal rider of [`command_delay`] leans (rad/s): 90 °/s.
+pub const LEAN_RATE_RADPS: f64 = std::f64::consts::FRAC_PI_2;
+
+/// The command delay (s) of `device`: an ideal rider with the example profile, pressing the
+/// centre sensor, armed in the dead zone, leans from upright to 2° beyond `θ_FM` at
+/// [`LEAN_RATE_RADPS`]; the delay is the time from the start of the lean until `v` first
+/// reaches 63 % of its value 3 s later. `None` if the device never drives.
+pub fn command_delay(device: &Device) -> Option<Delays> {
+    let n = device.fsr_count();
+    let profile = ProfileFile::neutral(n);
+    let mut c = Controller::new(device.clone(), Some(&profile)).ok()?;
+    let dt = 1.0 / device.rate_hz;
+    let mid = device
+        .locations
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .map(|(i, _)| i)?;
+    let mut volts = vec![0.0; n];
+    volts[mid] = device.divider.volts_from_conductance_us(60.0);
+    let bend = device.theta_fm_default + 2f64.to_radians();
+    let base = Quat::IDENTITY;
+    let step_at = 2.0;
+    let run_for = step_at + 3.0;
+    let mut v = Vec::new();
+    let mut k = 0u64;
+    loop {
+        let t = k as f64 * dt;
+        if t > run_for {
+            break;
+        }
+        // As fast as a rider leans (90 °/s; an instant step would read as a fall, SAF-3).
+        let theta = ((t - step_at).max(0.0) * LEAN_RATE_RADPS).min(bend);
+        let bar = quat_rpy(0.0, theta, 0.0);
+        let out = c.step(
+            &Inputs {
+                fsr_volts: Some(&volts),
+                bar: Some(bar),
+                base: Some(base),
+                ..Inputs::default()
+            },
+            t,
+        );
+        v.push((t, out.v, out.v_smooth));
+        k += 1;
+    }
+    let last = *v.last()?;
+    if last.1 <= 1e-6 {
+        return None;
+    }
+    let rise = |pick: fn(&(f64, f64, f64)) -> f64, goal: f64| {
+        v.iter()
+            .find(|s| s.0 >= step_at && pick(s) >= 0.63 * goal)
+            .map(|s| s.0 - step_at)
+    };
+    Some(Delays {
+        command_s: rise(|s| s.1, last.1)?,
+        smoothed_s: rise(|s| s.2, last.2)?,
+    })
+}
+
+/// The two delays [`command_delay`] measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Delays {
+    /// To 63 % of the command sent (after the supervisor's acceleration limits).
+    pub command_s: f64,
+    /// To 63 % of the smoothed command, before the supervisor (the filter's own delay).
+    pub smoothed_s: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use torso_core::config::DeviceConfig;
+    use torso_core::smoothing::SmoothingMode;
+
+    #[test]
+    fn smoothing_adds_delay_and_none_is_limited_by_acceleration() {
+        let mut cfg = DeviceConfig::default();
+        let ema = command_delay(&cfg.validate().unwrap()).unwrap();
+        cfg.mapping.smoothing = SmoothingMode::None;
+        let none = command_delay(&cfg.validate().unwrap()).unwrap();
+        assert!(ema.smoothed_s > none.smoothed_s + 0.05, "{ema:?} {none:?}");
+        assert!(ema.command_s >= ema.smoothed_s - 1e-9, "{ema:?}");
+        let none = none.command_s;
+        // Without smoothing the 1 m/s² acceleration limit sets it once the lean passes the
+        // dead zone (3° at 90 °/s): 0.63 m/s takes 0.63 s more.
+        let d = cfg.validate().unwrap();
+        let expect = d.thresholds.ft / LEAN_RATE_RADPS + 0.63 * d.v_max / d.safety.max_accel_mps2;
+        assert!((none - expect).abs() < 0.03, "{none} vs {expect}");
+    }
+}

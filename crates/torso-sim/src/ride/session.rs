@@ -1,0 +1,867 @@
+//! One simulated session: a rider, an interface and a task, from the first button press to the
+//! last stop. Every command that moves the device comes from the same `Controller::step` the
+//! device runs (torso) or the same `Joystick::command` (joystick), at the configured loop rate;
+//! the physics (device, trunk, sensors) runs at ten sub-steps per control period.
+
+use super::course::{Course, Path, Segment};
+use super::params::World;
+use super::rider::{Guide, Hand, Interface, InternalModel, Posture, Traits, Trunk};
+use super::rng::Rng;
+use super::sensors::{FsrArray, ImuLink, quat_rpy};
+use super::vehicle::Vehicle;
+use std::f64::consts::PI;
+use torso_core::bend::Quat;
+use torso_core::calibration::CuePhase;
+use torso_core::config::Device;
+use torso_core::controller::{CalibrationEvent, CalibrationKind, Controller, Inputs};
+use torso_core::profile::ProfileFile;
+use torso_core::supervisor::State;
+
+/// The paper's tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Task {
+    /// Task 1: two laps of the figure-8 at a slow constant speed, then two as fast as possible.
+    Path,
+    /// Task 2: carrying objects between two tables.
+    Transfer,
+    /// Driving at speed and stopping at a marked line.
+    Stop,
+}
+
+impl Task {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Task::Path => "path",
+            Task::Transfer => "transfer",
+            Task::Stop => "stop",
+        }
+    }
+}
+
+/// What to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionSpec {
+    /// The rider.
+    pub traits: Traits,
+    /// The interface.
+    pub interface: Interface,
+    /// The task.
+    pub task: Task,
+    /// The run's seed (noise streams derive from it, the rider and the interface).
+    pub seed: u64,
+}
+
+/// One control step as recorded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Session time (s).
+    pub t: f64,
+    /// Position (m).
+    pub x: f64,
+    /// Position (m).
+    pub y: f64,
+    /// Heading (rad).
+    pub heading: f64,
+    /// Odometry: linear velocity (m/s).
+    pub v: f64,
+    /// Odometry: angular velocity (rad/s).
+    pub w: f64,
+    /// Command sent (m/s).
+    pub v_cmd: f64,
+    /// Command sent (rad/s).
+    pub w_cmd: f64,
+    /// Supervisor state (torso), `None` for the joystick.
+    pub state: Option<State>,
+    /// The rule acting this step.
+    pub rule: Option<&'static str>,
+    /// The controller's bending angle (°), NaN when it has none (and for the joystick).
+    pub theta_b_deg: f64,
+    /// The true bending angle (°).
+    pub theta_true_deg: f64,
+    /// The controller's centre of pressure, NaN without contact.
+    pub delta: f64,
+    /// Velocity magnitude `P`.
+    pub p: f64,
+    /// Index of the leg this step belongs to.
+    pub leg: u16,
+    /// The device is on tiles.
+    pub tiles: bool,
+}
+
+/// What a leg of the task was and how it went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegRecord {
+    /// `calibrate`, `arm`, `slow`, `fast`, `stop1`, `pick1`, `carry1`, …
+    pub label: String,
+    /// Start time (s).
+    pub start: f64,
+    /// End time (s).
+    pub end: f64,
+    /// For path sets: when the finish line was crossed.
+    pub finish: Option<f64>,
+    /// For stop trials: where the device came to rest past the line (m, negative = short).
+    pub stop_error: Option<f64>,
+    /// Distance travelled during the leg (m).
+    pub moved_m: f64,
+    /// The rider meant to stand still throughout.
+    pub still: bool,
+}
+
+/// A safety stop: the supervisor entered `stopping`, `fault` or `estop`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SafetyStop {
+    /// When (s).
+    pub t: f64,
+    /// The rule.
+    pub rule: String,
+    /// The state entered.
+    pub state: State,
+}
+
+/// Everything a session produced.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// What was simulated.
+    pub spec: SessionSpec,
+    /// Every control step.
+    pub rows: Vec<Row>,
+    /// FSR voltages, `rows.len() × fsr_count`, row-major.
+    pub fsr_volts: Vec<f64>,
+    /// The legs.
+    pub legs: Vec<LegRecord>,
+    /// Safety stops.
+    pub safety_stops: Vec<SafetyStop>,
+    /// Falls (SAF-3).
+    pub falls: usize,
+    /// Calibration events, in words.
+    pub events: Vec<(f64, String)>,
+    /// The profile the session drove with (torso).
+    pub profile: Option<ProfileFile>,
+    /// The rider calibrated successfully (or brought a profile).
+    pub calibrated: bool,
+    /// Why the session ended early, if it did.
+    pub abandoned: Option<String>,
+    /// The reference path of the path task (start to finish).
+    pub reference: Vec<(f64, f64)>,
+}
+
+enum Leg {
+    Calibrate,
+    Arm,
+    Follow {
+        guide: Box<Guide>,
+        finish: Option<f64>,
+        stop_at: Option<f64>,
+        carrying: f64,
+    },
+    Still {
+        duration: f64,
+        reach: bool,
+        carrying: (f64, f64),
+    },
+    Spin {
+        heading: f64,
+    },
+    Place {
+        pose: (f64, f64, f64),
+    },
+}
+
+struct Plan {
+    legs: Vec<(String, Leg)>,
+    reference: Vec<(f64, f64)>,
+}
+
+fn straight(from: (f64, f64, f64), length: f64, spacing: f64) -> Path {
+    Path::from_segments(
+        from,
+        &[Segment::Straight {
+            length,
+            tiles: None,
+        }],
+        spacing,
+    )
+}
+
+fn plan(world: &World, device: &Device, spec: &SessionSpec, calibrate: bool) -> Plan {
+    let mut legs: Vec<(String, Leg)> = Vec::new();
+    if calibrate {
+        legs.push(("calibrate".into(), Leg::Calibrate));
+    }
+    legs.push(("arm".into(), Leg::Arm));
+    let tr = &spec.traits;
+    let k = &world.tasks;
+    let spacing = world.course.point_spacing_m;
+    let fast = device.v_max * (world.rider.fast_fraction * tr.speed).min(1.0);
+    let guide = |path: Path, cruise: f64, stop_at: Option<f64>| {
+        Box::new(Guide::new(
+            path,
+            world,
+            device,
+            tr,
+            spec.interface,
+            cruise,
+            stop_at,
+        ))
+    };
+    let mut reference = Vec::new();
+    match spec.task {
+        Task::Path => {
+            let course = Course::new(&world.course, k.runout_m);
+            reference = course.reference();
+            let slow = world.rider.slow_speed_mps * tr.speed;
+            for (i, (label, cruise)) in [("slow", slow), ("fast", fast)].into_iter().enumerate() {
+                if i > 0 {
+                    legs.push((
+                        "pause".into(),
+                        Leg::Still {
+                            duration: k.pause_s,
+                            reach: false,
+                            carrying: (0.0, 0.0),
+                        },
+                    ));
+                    legs.push((
+                        "place".into(),
+                        Leg::Place {
+                            pose: (0.0, 0.0, 0.0),
+                        },
+                    ));
+                    legs.push(("arm".into(), Leg::Arm));
+                }
+                legs.push((
+                    label.into(),
+                    Leg::Follow {
+                        guide: guide(course.path.clone(), cruise, None),
+                        finish: Some(course.finish),
+                        stop_at: None,
+                        carrying: 0.0,
+                    },
+                ));
+            }
+        }
+        Task::Stop => {
+            let line = k.stop_line_m;
+            for trial in 1..=k.stop_trials {
+                if trial > 1 {
+                    legs.push((
+                        "place".into(),
+                        Leg::Place {
+                            pose: (0.0, 0.0, 0.0),
+                        },
+                    ));
+                    legs.push(("arm".into(), Leg::Arm));
+                }
+                legs.push((
+                    format!("stop{trial}"),
+                    Leg::Follow {
+                        guide: guide(
+                            straight((0.0, 0.0, 0.0), line + k.runout_m + 2.0, spacing),
+                            fast,
+                            Some(line),
+                        ),
+                        finish: None,
+                        stop_at: Some(line),
+                        carrying: 0.0,
+                    },
+                ));
+            }
+        }
+        Task::Transfer => {
+            let d = k.table_distance_m;
+            let cruise = world.rider.slow_speed_mps.max(0.6) * tr.speed;
+            for obj in 1..=k.objects {
+                let mass = if obj == 1 { k.box_kg } else { 1.0 };
+                legs.push((
+                    format!("pick{obj}"),
+                    Leg::Still {
+                        duration: k.handling_s,
+                        reach: true,
+                        carrying: (0.5, mass),
+                    },
+                ));
+                legs.push((
+                    format!("carry{obj}"),
+                    Leg::Follow {
+                        guide: guide(
+                            straight((0.0, 0.0, 0.0), d + k.runout_m, spacing),
+                            cruise,
+                            Some(d),
+                        ),
+                        finish: None,
+                        stop_at: Some(d),
+                        carrying: mass,
+                    },
+                ));
+                legs.push((
+                    format!("put{obj}"),
+                    Leg::Still {
+                        duration: k.handling_s,
+                        reach: true,
+                        carrying: (-0.5, mass),
+                    },
+                ));
+                legs.push((format!("turn{obj}a"), Leg::Spin { heading: PI }));
+                legs.push((
+                    format!("return{obj}"),
+                    Leg::Follow {
+                        guide: guide(
+                            straight((d, 0.0, PI), d + k.runout_m, spacing),
+                            cruise,
+                            Some(d),
+                        ),
+                        finish: None,
+                        stop_at: Some(d),
+                        carrying: 0.0,
+                    },
+                ));
+                legs.push((format!("turn{obj}b"), Leg::Spin { heading: 0.0 }));
+            }
+        }
+    }
+    Plan { legs, reference }
+}
+
+/// The button and reset levels the torso rider's hand produces.
+#[derive(Debug, Default)]
+struct Buttons {
+    /// Presses still to make: `(start, end)` times.
+    presses: Vec<(f64, f64)>,
+    reset_until: f64,
+}
+
+impl Buttons {
+    fn level(&self, t: f64) -> bool {
+        self.presses.iter().any(|&(a, b)| t >= a && t < b)
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// Runs one session. `profile`: the rider brings a profile instead of calibrating.
+pub fn run(
+    world: &World,
+    device: &Device,
+    spec: &SessionSpec,
+    profile: Option<&ProfileFile>,
+) -> Session {
+    let dt = 1.0 / device.rate_hz;
+    const SUB: usize = 10;
+    let h = dt / SUB as f64;
+    let tr = &spec.traits;
+    let iface = spec.interface;
+    let tag = [tr.id.as_str(), iface.name(), spec.task.name()];
+    let mut rng = Rng::new(spec.seed, &[&["session"][..], &tag[..]].concat());
+    let mut parts = Rng::new(spec.seed, &["fsr-parts", &tr.id]);
+    let n = device.fsr_count();
+    let mut fsr = FsrArray::new(&world.fsr, device.divider, &device.locations, &mut parts);
+    let faults = &world.faults;
+    let mut bar_link = ImuLink::new(
+        &world.imu,
+        Rng::new(spec.seed, &[&["bar"][..], &tag[..]].concat()),
+        faults.bar_imu_dropout_at_s,
+    );
+    let mut base_link = ImuLink::new(
+        &world.imu,
+        Rng::new(spec.seed, &[&["base"][..], &tag[..]].concat()),
+        None,
+    );
+    let torso = iface == Interface::Torso;
+    let calibrate = torso && profile.is_none() && !faults.skip_calibration;
+    let plan = plan(world, device, spec, calibrate);
+    let mut controller = Controller::new(device.clone(), profile).ok();
+    if controller.is_none() {
+        // An unusable profile: start uncalibrated, as the device would refuse it.
+        controller = Controller::new(device.clone(), None).ok();
+    }
+    let outer = device.locations.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+    let reach = world.torso_rider.reach * outer;
+    let natural = [-reach, -reach / 2.0, 0.0, reach / 2.0, reach];
+    let fst_deg = device.thresholds.fst.to_degrees();
+    let max_bend: Vec<f64> = world
+        .torso_rider
+        .max_bend_deg
+        .iter()
+        .map(|b| (b * tr.bend).min(fst_deg - 4.0).to_radians())
+        .collect();
+    let margin = world.torso_rider.full_speed_margin_deg.to_radians();
+    let anticipation = match iface {
+        Interface::Joystick => world.joystick_rider.delay_s * tr.tau,
+        Interface::Torso => (world.torso_rider.delay_s + world.torso_rider.trunk_tau_s) * tr.tau,
+    };
+    let belief = |p: Option<ProfileFile>| {
+        let file = p.unwrap_or_else(|| ProfileFile::neutral(n));
+        let valid = file
+            .validate(device)
+            .or_else(|_| ProfileFile::neutral(n).validate(device))
+            .ok()?;
+        Some(InternalModel::new(
+            device,
+            valid,
+            natural,
+            tr.delta_error,
+            margin,
+        ))
+    };
+    let mut model = belief(profile.cloned());
+    let mut trunk = Trunk::new(world, tr, dt);
+    let mut hand = Hand::new(world, tr, dt);
+    let mut vehicle = Vehicle::new(&world.vehicle, (0.0, 0.0, 0.0));
+    let mut buttons = Buttons::default();
+    let mut tilt_err = 0.0;
+
+    let mut out = Session {
+        spec: spec.clone(),
+        rows: Vec::new(),
+        fsr_volts: Vec::new(),
+        legs: Vec::new(),
+        safety_stops: Vec::new(),
+        falls: 0,
+        events: Vec::new(),
+        profile: profile.cloned(),
+        calibrated: !torso || profile.is_some(),
+        abandoned: None,
+        reference: plan.reference.clone(),
+    };
+    let timeout = world.tasks.timeout_s;
+    let mut t = 0.0;
+    let mut step: u64 = 0;
+    let mut last_state: Option<State> = None;
+    let mut fault_since: Option<f64> = None;
+    let mut fallen_at: Option<f64> = None;
+    let mut cal_attempts = 0;
+    let mut last_cue = CuePhase::Idle;
+    'legs: for (li, (label, mut leg)) in plan.legs.into_iter().enumerate() {
+        let start = t;
+        let mut finish = None;
+        let mut stop_error = None;
+        let mut moved = 0.0;
+        let mut settled_for = 0.0;
+        let mut cal_phase = 0u8;
+        let mut cal_wait = t + 1.0;
+        let still = matches!(leg, Leg::Still { .. });
+        if let Leg::Place { pose } = leg {
+            vehicle.place(pose);
+            out.legs.push(LegRecord {
+                label,
+                start,
+                end: t,
+                finish: None,
+                stop_error: None,
+                moved_m: 0.0,
+                still: false,
+            });
+            continue;
+        }
+        if let Leg::Follow { guide, .. } = &mut leg {
+            guide.s = 0.0;
+        }
+        let leg_limit = t + timeout;
+        loop {
+            let why = if t > leg_limit || t > timeout * 3.0 {
+                Some(format!("{label}: not done after {:.0} s", t - start))
+            } else {
+                fallen_at
+                    .filter(|at| t - at > 3.0)
+                    .map(|at| format!("the rider fell at t = {at:.2} s"))
+            };
+            if let Some(why) = why {
+                out.abandoned = Some(why);
+                out.legs.push(LegRecord {
+                    label,
+                    start,
+                    end: t,
+                    finish,
+                    stop_error,
+                    moved_m: moved,
+                    still,
+                });
+                break 'legs;
+            }
+            if let Some(f) = faults.fall_at_s
+                && t >= f
+                && !trunk.fallen
+            {
+                trunk.fallen = true;
+                trunk.theta_rate = 1.5;
+            }
+            let state = last_state;
+            let can_drive = !torso || matches!(state, Some(State::Armed | State::Driving));
+            // What the rider wants this step.
+            let mut want = (0.0, 0.0);
+            let mut pose_want: Option<Posture> = None;
+            let mut hands_off = false;
+            let mut reach_bend = 0.0;
+            let mut head = 0.0;
+            let mut carried = 0.0;
+            let mut done = false;
+            match &mut leg {
+                Leg::Calibrate => {
+                    // Press the button as the gestures require (only while the device is at
+                    // rest and not latched, where gestures count), follow the cue.
+                    let at_rest = matches!(state, None | Some(State::Disarmed | State::Armed));
+                    if matches!(cal_phase, 1 | 3) && t - cal_wait > 45.0 {
+                        // Nothing happened (the presses went unheard): start over.
+                        cal_phase = 0;
+                    }
+                    match cal_phase {
+                        0 if t >= cal_wait && at_rest => {
+                            buttons.presses.push((t, t + 0.8));
+                            cal_phase = 1;
+                        }
+                        2 if t >= cal_wait && at_rest => {
+                            buttons.presses.push((t, t + 0.15));
+                            buttons.presses.push((t + 0.35, t + 0.5));
+                            cal_phase = 3;
+                        }
+                        _ => {}
+                    }
+                    pose_want = Some(match last_cue {
+                        CuePhase::Transition { posture } | CuePhase::Hold { posture } => {
+                            let j = posture as usize;
+                            Posture {
+                                theta: max_bend[j],
+                                delta: natural[j],
+                            }
+                        }
+                        _ => Posture {
+                            theta: 0.0,
+                            delta: 0.0,
+                        },
+                    });
+                    if cal_phase == 9 {
+                        done = true;
+                    }
+                }
+                Leg::Arm => {
+                    pose_want = Some(Posture {
+                        theta: 0.0,
+                        delta: 0.0,
+                    });
+                    if can_drive && t - start >= 0.3 {
+                        done = true;
+                    }
+                    if torso && t - start > 20.0 {
+                        // The device does not arm (no profile): the rider tries to drive anyway.
+                        done = true;
+                    }
+                }
+                Leg::Follow {
+                    guide,
+                    finish: fin,
+                    stop_at,
+                    carrying,
+                } => {
+                    carried = *carrying;
+                    let w = guide.update(
+                        (vehicle.x, vehicle.y, vehicle.heading),
+                        (vehicle.v, vehicle.w),
+                        device,
+                        dt,
+                        &mut rng,
+                    );
+                    if can_drive {
+                        want = w;
+                    }
+                    if let Some(f) = fin {
+                        if finish.is_none() && guide.passed(*f) {
+                            finish = Some(t);
+                        }
+                        if finish.is_some() && vehicle.v.abs() < 0.02 && w.0 == 0.0 {
+                            done = true;
+                        }
+                        if guide.passed(guide.path.length() - 0.05) {
+                            done = true;
+                        }
+                    }
+                    if let Some(line) = stop_at {
+                        let near = guide.s > *line - 1.0;
+                        if near && vehicle.v.abs() < 0.01 && vehicle.w.abs() < 0.02 {
+                            settled_for += dt;
+                        } else {
+                            settled_for = 0.0;
+                        }
+                        if settled_for >= world.tasks.settle_s {
+                            stop_error = Some(guide.s - *line);
+                            done = true;
+                        }
+                    }
+                }
+                Leg::Still {
+                    duration,
+                    reach,
+                    carrying,
+                } => {
+                    hands_off = true;
+                    let f = (t - start) / *duration;
+                    if *reach && (0.2..0.8).contains(&f) {
+                        let bump = (PI * (f - 0.2) / 0.6).sin();
+                        reach_bend = tr.reach_bend_deg.to_radians() * bump;
+                        head = world.tasks.head_turn_delta * (2.0 * PI * (f - 0.2) / 0.6).sin();
+                    }
+                    let (switch, mass) = *carrying;
+                    if switch > 0.0 && f >= 0.5 || switch < 0.0 && f < 0.5 {
+                        carried = mass;
+                    }
+                    if f >= 1.0 {
+                        done = true;
+                    }
+                }
+                Leg::Spin { heading } => {
+                    let err = wrap(*heading - vehicle.heading);
+                    // The rider turns toward where the heading will be once their own delay
+                    // has passed, as they learned in practice.
+                    let ahead = wrap(*heading - (vehicle.heading + vehicle.w * anticipation));
+                    if can_drive {
+                        want = (
+                            0.0,
+                            ahead.clamp(-0.5 * device.w_max, 0.5 * device.w_max),
+                        );
+                    }
+                    if err.abs() < 5f64.to_radians() && vehicle.w.abs() < 0.05 {
+                        done = true;
+                    }
+                }
+                Leg::Place { .. } => done = true,
+            }
+            if done {
+                break;
+            }
+            // Faults: wait, then reset; after a fall, nothing.
+            if torso && matches!(state, Some(State::Fault | State::Estop)) {
+                let since = *fault_since.get_or_insert(t);
+                if t - since >= world.rider.reset_after_s
+                    && buttons.reset_until < t
+                    && fallen_at.is_none()
+                {
+                    buttons.reset_until = t + 0.2;
+                    fault_since = Some(t);
+                }
+                want = (0.0, 0.0);
+            } else {
+                fault_since = None;
+            }
+
+            // The interface.
+            let sensed_t;
+            let trunk_set;
+            let cmd = if torso {
+                let target = pose_want.unwrap_or_else(|| match &model {
+                    Some(m) => m.invert(want.0, want.1),
+                    None => Posture {
+                        theta: 0.0,
+                        delta: 0.0,
+                    },
+                });
+                let set = trunk.intend(target, dt, &mut rng);
+                let carry_bend = world.tasks.box_bend_deg_per_kg.to_radians() * carried;
+                trunk_set = set.theta + reach_bend + carry_bend;
+                let centre = set.delta + head;
+                trunk.delta = centre;
+                let th_deg = trunk.theta.to_degrees();
+                let total = world.fsr.rest_force_n
+                    + world.fsr.force_per_deg_n * th_deg.max(0.0)
+                    + 0.5 * world.fsr.force_per_deg_n * (-th_deg).max(0.0)
+                    + 9.81 * carried * 0.3;
+                let forces = fsr.forces(total, centre);
+                let g = fsr.conductances(&forces, dt, &mut rng);
+                let volts = fsr.volts(&g, &mut rng);
+                let bar = bar_link.receive(t);
+                let base = base_link.receive(t);
+                let inputs = Inputs {
+                    fsr_volts: Some(&volts),
+                    bar,
+                    base,
+                    button: buttons.level(t),
+                    estop: false,
+                    reset: t < buttons.reset_until,
+                };
+                let cmd = match &mut controller {
+                    Some(c) => {
+                        let o = c.step(&inputs, t);
+                        // Calibration events drive the rider's script.
+                        if let Some(ev) = &o.event {
+                            let words = match ev {
+                                CalibrationEvent::Started(k) => {
+                                    format!("{} calibration started", k.name())
+                                }
+                                CalibrationEvent::Accepted(k) => {
+                                    format!("{} calibration accepted", k.name())
+                                }
+                                CalibrationEvent::Rejected(k, why) => {
+                                    format!("{} calibration rejected: {why}", k.name())
+                                }
+                            };
+                            out.events.push((t, words));
+                            match ev {
+                                CalibrationEvent::Started(_) => {}
+                                CalibrationEvent::Accepted(CalibrationKind::Neutral) => {
+                                    cal_phase = 2;
+                                    cal_wait = t + 0.5;
+                                }
+                                CalibrationEvent::Accepted(CalibrationKind::Direction) => {
+                                    out.profile = c.profile();
+                                    out.calibrated = true;
+                                    model = belief(c.profile());
+                                    cal_phase = 9;
+                                }
+                                CalibrationEvent::Rejected(..) => {
+                                    cal_attempts += 1;
+                                    if cal_attempts >= 3 {
+                                        cal_phase = 9;
+                                    } else {
+                                        cal_phase = 0;
+                                        cal_wait = t + 1.0;
+                                    }
+                                }
+                            }
+                        }
+                        {
+                            // A safety stop: the state becomes more severe than a stop the
+                            // rider asked for (stopping < fault < estop), once per escalation.
+                            let prev = last_state.unwrap_or(State::Disarmed);
+                            let rank = |s: State| match s {
+                                State::Stopping => 1,
+                                State::Fault => 2,
+                                State::Estop => 3,
+                                _ => 0,
+                            };
+                            if rank(o.state) > rank(prev) {
+                                let rule = o.rule.map_or("", |r| r.id()).to_string();
+                                if rule == "SAF-3" {
+                                    out.falls += 1;
+                                    fallen_at.get_or_insert(t);
+                                }
+                                out.safety_stops.push(SafetyStop {
+                                    t,
+                                    rule,
+                                    state: o.state,
+                                });
+                            }
+                        }
+                        last_state = Some(o.state);
+                        last_cue = o.cue.phase;
+                        out.rows.push(row(
+                            t,
+                            &vehicle,
+                            &trunk,
+                            (o.v, o.w),
+                            Some(&o),
+                            li,
+                            on_tiles(&leg),
+                        ));
+                        (o.v, o.w)
+                    }
+                    None => (0.0, 0.0),
+                };
+                sensed_t = volts;
+                cmd
+            } else {
+                sensed_t = Vec::new();
+                hand.noise_factor = if carried > 0.0 {
+                    world.joystick_rider.carrying_noise_factor
+                } else {
+                    1.0
+                };
+                let (x, y) = hand.step(want, hands_off, device, &mut rng);
+                let c = device.joystick.command(x, y);
+                trunk_set = 0.0;
+                out.rows
+                    .push(row(t, &vehicle, &trunk, c, None, li, on_tiles(&leg)));
+                c
+            };
+            out.fsr_volts.extend_from_slice(&sensed_t);
+            vehicle.command(t, cmd.0, cmd.1);
+
+            // Physics to the next control step.
+            for k in 0..SUB {
+                let tk = t + k as f64 * h;
+                let heights = tile_heights(world, &leg, &vehicle);
+                vehicle.step(tk, h, heights);
+                trunk.physics(trunk_set, vehicle.accel, vehicle.pitch_accel, h);
+                let m = &world.imu;
+                tilt_err += (m.tilt_error_deg_per_mps2.to_radians() * vehicle.accel - tilt_err)
+                    / m.tilt_error_tau_s
+                    * h;
+                let base_q = quat_rpy(0.0, -vehicle.pitch, vehicle.heading);
+                let roll = m.roll_per_delta_deg.to_radians() * trunk.delta;
+                let bar_q = base_q
+                    .hamilton(Quat::from_axis_angle([0.0, 1.0, 0.0], trunk.theta))
+                    .hamilton(Quat::from_axis_angle([1.0, 0.0, 0.0], roll));
+                while base_link.due(tk + h) {
+                    base_link
+                        .sample(base_q.hamilton(Quat::from_axis_angle([0.0, 1.0, 0.0], tilt_err)));
+                }
+                while bar_link.due(tk + h) {
+                    bar_link.sample(bar_q);
+                }
+                moved += vehicle.v.abs() * h;
+            }
+            step += 1;
+            t = step as f64 * dt;
+        }
+        out.legs.push(LegRecord {
+            label,
+            start,
+            end: t,
+            finish,
+            stop_error,
+            moved_m: moved,
+            still,
+        });
+    }
+    out
+}
+
+/// The heights under the front and rear axles when the leg follows a path with tiles.
+fn tile_heights(world: &World, leg: &Leg, vehicle: &Vehicle) -> (f64, f64) {
+    let Leg::Follow { guide, .. } = leg else {
+        return (0.0, 0.0);
+    };
+    let c = &world.course;
+    let z = |s: f64| {
+        let p = guide.path.at(s);
+        let on = p.tiles && (s / c.tile_length_m).floor() as i64 % 2 == 0;
+        if on { c.tile_height_m } else { 0.0 }
+    };
+    let hw = vehicle.half_wheelbase();
+    (z(guide.s + hw), z(guide.s - hw))
+}
+
+fn on_tiles(leg: &Leg) -> bool {
+    match leg {
+        Leg::Follow { guide, .. } => guide.path.at(guide.s).tiles,
+        _ => false,
+    }
+}
+
+fn row(
+    t: f64,
+    v: &Vehicle,
+    trunk: &Trunk,
+    cmd: (f64, f64),
+    o: Option<&torso_core::controller::Output>,
+    leg: usize,
+    tiles: bool,
+) -> Row {
+    Row {
+        t,
+        x: v.x,
+        y: v.y,
+        heading: v.heading,
+        v: v.v,
+        w: v.w,
+        v_cmd: cmd.0,
+        w_cmd: cmd.1,
+        state: o.map(|o| o.state),
+        rule: o.and_then(|o| o.rule.map(|r| r.id())),
+        theta_b_deg: o.and_then(|o| o.theta_b).map_or(f64::NAN, f64::to_degrees),
+        theta_true_deg: trunk.theta.to_degrees(),
+        delta: o.and_then(|o| o.delta).unwrap_or(f64::NAN),
+        p: o.map_or(0.0, |o| o.p),
+        leg: leg as u16,
+        tiles,
+    }
+}

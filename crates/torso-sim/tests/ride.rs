@@ -1,0 +1,228 @@
+//! The closed-loop ride simulation end to end: determinism, a rider without noise or delay, the
+//! course geometry, the safety rules acting through the controller the device runs, and the
+//! sensor models seen through a calibration.
+
+use torso_core::config::{Device, DeviceConfig};
+use torso_core::supervisor::State;
+use torso_eval::path::{Point, TrackSample, Window, evaluate};
+use torso_sim::ride::course::{Course, figure_eight_lap};
+use torso_sim::ride::{Interface, Session, SessionSpec, Task, Traits, World, run};
+
+fn device() -> Device {
+    DeviceConfig::default().validate().expect("default device")
+}
+
+fn spec(world: &World, seed: u64, rider: usize, interface: Interface, task: Task) -> SessionSpec {
+    SessionSpec {
+        traits: Traits::draw(world, seed, rider),
+        interface,
+        task,
+        seed,
+    }
+}
+
+/// A world whose riders have no delay, noise, sway or perception error, and whose sensors are
+/// ideal and always on time.
+fn quiet_world() -> World {
+    let mut w = World::default();
+    w.joystick_rider.delay_s = 0.0;
+    w.joystick_rider.noise_fraction = 0.0;
+    w.joystick_rider.noise_floor = 0.0;
+    w.torso_rider.delay_s = 0.0;
+    w.torso_rider.sway_theta_deg = 0.0;
+    w.torso_rider.sway_delta = 0.0;
+    w.torso_rider.delta_error_sd = 0.0;
+    w.rider.perception_sd_m = 0.0;
+    w.imu.loss = 0.0;
+    w.imu.gap_every_s = 0.0;
+    w.imu.noise_deg = 0.0;
+    w.imu.bias_walk_deg_per_sqrt_s = 0.0;
+    w.fsr.repeatability = 0.0;
+    w.fsr.adc_noise_v = 0.0;
+    w
+}
+
+fn fingerprint(s: &Session) -> Vec<u64> {
+    s.rows
+        .iter()
+        .flat_map(|r| [r.x.to_bits(), r.y.to_bits(), r.v_cmd.to_bits(), r.w_cmd.to_bits()])
+        .chain(s.fsr_volts.iter().map(|v| v.to_bits()))
+        .collect()
+}
+
+fn distance(s: &Session) -> f64 {
+    s.rows
+        .windows(2)
+        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+        .sum()
+}
+
+fn cross_error(s: &Session, leg: &str) -> f64 {
+    let l = s.legs.iter().find(|l| l.label == leg).expect("leg");
+    let reference: Vec<Point> = s.reference.iter().map(|&(x, y)| Point { x, y }).collect();
+    let track: Vec<TrackSample> = s
+        .rows
+        .iter()
+        .filter(|r| r.t >= l.start && r.t <= l.finish.expect("finished"))
+        .map(|r| TrackSample {
+            t: r.t,
+            x: r.x,
+            y: r.y,
+        })
+        .collect();
+    evaluate(&reference, &track, Window::default())
+        .expect("metrics")
+        .cross_error_mean_m
+}
+
+#[test]
+fn same_seed_same_session_different_seed_differs() {
+    let w = World::default();
+    let d = device();
+    let a = run(&w, &d, &spec(&w, 7, 0, Interface::Torso, Task::Stop), None);
+    let b = run(&w, &d, &spec(&w, 7, 0, Interface::Torso, Task::Stop), None);
+    let c = run(&w, &d, &spec(&w, 8, 0, Interface::Torso, Task::Stop), None);
+    assert!(!a.rows.is_empty());
+    assert_eq!(fingerprint(&a), fingerprint(&b));
+    assert_ne!(fingerprint(&a), fingerprint(&c));
+    let r1 = Traits::draw(&w, 7, 0);
+    let r2 = Traits::draw(&w, 7, 1);
+    assert_ne!(r1, r2, "riders differ from each other");
+}
+
+#[test]
+fn course_geometry_is_as_documented() {
+    let w = World::default();
+    let p = &w.course;
+    let course = Course::new(p, 0.0);
+    let lap = 4.0 * p.straight_m + 4.0 * std::f64::consts::PI * p.radius_m;
+    assert!((course.lap_length - lap).abs() < 1e-9);
+    // The polyline's own length (sum of chords) matches the analytic length.
+    let pts = &course.path.points;
+    let chords: f64 = pts
+        .windows(2)
+        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+        .sum();
+    let expected = lap * f64::from(p.laps);
+    assert!((chords - expected).abs() / expected < 1e-3, "{chords} vs {expected}");
+    // Three straights and four half-circles per lap, turning left, right, right, left.
+    let segs = figure_eight_lap(p);
+    assert_eq!(segs.len(), 8);
+    // A lap ends where it started, heading the same way.
+    let end = course.path.at(lap);
+    assert!(end.x.abs() < 1e-6 && end.y.abs() < 1e-6, "{end:?}");
+    assert!((end.heading.rem_euclid(2.0 * std::f64::consts::PI)).abs() < 1e-6);
+    // Mid-way through the first half-circle: on a circle of the radius around (L, R).
+    let mid = course.path.at(p.straight_m + std::f64::consts::PI * p.radius_m / 2.0);
+    let r = (mid.x - p.straight_m).hypot(mid.y - p.radius_m);
+    assert!((r - p.radius_m).abs() < 1e-3, "{r}");
+    assert!((mid.curvature - 1.0 / p.radius_m).abs() < 1e-12);
+    // The straights lie 2R apart: the highest point is 4R.
+    let top = pts.iter().map(|q| q.y).fold(f64::MIN, f64::max);
+    assert!((top - 4.0 * p.radius_m).abs() < 1e-6);
+}
+
+#[test]
+fn a_rider_without_noise_or_delay_follows_the_course_closely() {
+    let w = quiet_world();
+    let d = device();
+    let mut s = spec(&w, 3, 0, Interface::Joystick, Task::Path);
+    s.traits = Traits::ideal("P01");
+    let joy = run(&w, &d, &s, None);
+    assert!(joy.abandoned.is_none(), "{:?}", joy.abandoned);
+    let e = cross_error(&joy, "slow");
+    assert!(e < 0.03, "joystick cross error {e} m");
+    s.interface = Interface::Torso;
+    let torso = run(&w, &d, &s, None);
+    assert!(torso.abandoned.is_none(), "{:?}", torso.abandoned);
+    assert!(torso.calibrated);
+    let e = cross_error(&torso, "slow");
+    assert!(e < 0.08, "torso cross error {e} m");
+}
+
+#[test]
+fn saf_3_a_simulated_fall_stops_the_device() {
+    let mut w = World::default();
+    w.imu.gap_every_s = 0.0;
+    w.faults.fall_at_s = Some(52.0);
+    let d = device();
+    let s = run(&w, &d, &spec(&w, 1, 0, Interface::Torso, Task::Stop), None);
+    assert_eq!(s.falls, 1, "{:?}", s.safety_stops);
+    let stop = s.safety_stops.iter().find(|x| x.rule == "SAF-3").expect("SAF-3");
+    assert_eq!(stop.state, State::Estop);
+    // From the fall on, the command is zero at once and the device comes to rest.
+    let after: Vec<_> = s.rows.iter().filter(|r| r.t >= stop.t).collect();
+    assert!(after.iter().all(|r| r.v_cmd == 0.0 && r.w_cmd == 0.0));
+    assert!(after.last().expect("rows").v.abs() < 1e-3);
+    assert!(s.abandoned.is_some());
+}
+
+#[test]
+fn saf_4_an_imu_dropout_faults_and_stops_the_device() {
+    let mut w = World::default();
+    w.imu.gap_every_s = 0.0;
+    w.faults.bar_imu_dropout_at_s = Some(50.0);
+    w.tasks.timeout_s = 60.0;
+    let d = device();
+    let s = run(&w, &d, &spec(&w, 1, 0, Interface::Torso, Task::Stop), None);
+    let stop = s.safety_stops.iter().find(|x| x.rule == "SAF-4").expect("SAF-4");
+    assert_eq!(stop.state, State::Fault);
+    assert!(stop.t > 50.0 && stop.t < 50.0 + 0.2, "{}", stop.t);
+    let last = s.rows.last().expect("rows");
+    assert_eq!(last.state, Some(State::Fault), "the fault stays latched");
+    assert!(last.v.abs() < 1e-3);
+}
+
+#[test]
+fn saf_1_a_rider_who_never_calibrates_never_moves() {
+    let mut w = World::default();
+    w.faults.skip_calibration = true;
+    w.tasks.timeout_s = 60.0;
+    let d = device();
+    let s = run(&w, &d, &spec(&w, 1, 0, Interface::Torso, Task::Stop), None);
+    assert!(!s.calibrated);
+    assert!(s.rows.len() > 1000);
+    assert!(s.rows.iter().all(|r| r.v_cmd == 0.0 && r.w_cmd == 0.0));
+    assert_eq!(distance(&s), 0.0);
+    assert!(s.abandoned.is_some());
+}
+
+#[test]
+fn calibration_recovers_the_sensor_sensitivities() {
+    // Equal force in every posture, each centred on a sensor: the firmest reading of sensor i
+    // is `us_per_n · sensitivity_i · F`, so alpha_i · sensitivity_i must be the same for all.
+    // Tolerance: 3 % for the sensors whose posture is held at least twice; 10 % for the SCC
+    // sensor, whose posture is held once (2 s of used samples, less than the top 10 % of the
+    // 22 s used), so its mean takes in weaker samples from TL and alpha comes out high.
+    let mut w = quiet_world();
+    w.fsr.hysteresis = 0.0;
+    w.fsr.creep = false;
+    w.fsr.rest_force_n = 0.0;
+    w.torso_rider.reach = 1.0;
+    w.torso_rider.max_bend_deg = [20.0; 5];
+    let d = device();
+    let mut s = spec(&w, 5, 0, Interface::Torso, Task::Stop);
+    s.traits = Traits::ideal("P01");
+    let session = run(&w, &d, &s, None);
+    let profile = session.profile.expect("calibrated");
+    // The same parts the session drew (the array's seed depends on the run seed and rider).
+    let mut parts = torso_sim::ride::rng::Rng::new(5, &["fsr-parts", "P01"]);
+    let array =
+        torso_sim::ride::sensors::FsrArray::new(&w.fsr, d.divider, &d.locations, &mut parts);
+    let products: Vec<f64> = profile
+        .calibration
+        .alpha
+        .iter()
+        .zip(&array.sensitivity)
+        .map(|(a, s)| a * s)
+        .collect();
+    let reference = products[..4].iter().sum::<f64>() / 4.0;
+    for (i, p) in products.iter().enumerate() {
+        let tol = if i == 4 { 0.10 } else { 0.03 };
+        assert!((p / reference - 1.0).abs() < tol, "sensor {i}: {products:?}");
+    }
+    // And the sensitivities really differ, so this is not trivially true.
+    let spread = array.sensitivity.iter().cloned().fold(f64::MIN, f64::max)
+        - array.sensitivity.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread > 0.03, "{:?}", array.sensitivity);
+}
