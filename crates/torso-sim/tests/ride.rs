@@ -45,7 +45,14 @@ fn quiet_world() -> World {
 fn fingerprint(s: &Session) -> Vec<u64> {
     s.rows
         .iter()
-        .flat_map(|r| [r.x.to_bits(), r.y.to_bits(), r.v_cmd.to_bits(), r.w_cmd.to_bits()])
+        .flat_map(|r| {
+            [
+                r.x.to_bits(),
+                r.y.to_bits(),
+                r.v_cmd.to_bits(),
+                r.w_cmd.to_bits(),
+            ]
+        })
         .chain(s.fsr_volts.iter().map(|v| v.to_bits()))
         .collect()
 }
@@ -104,7 +111,10 @@ fn course_geometry_is_as_documented() {
         .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
         .sum();
     let expected = lap * f64::from(p.laps);
-    assert!((chords - expected).abs() / expected < 1e-3, "{chords} vs {expected}");
+    assert!(
+        (chords - expected).abs() / expected < 1e-3,
+        "{chords} vs {expected}"
+    );
     // Three straights and four half-circles per lap, turning left, right, right, left.
     let segs = figure_eight_lap(p);
     assert_eq!(segs.len(), 8);
@@ -113,7 +123,9 @@ fn course_geometry_is_as_documented() {
     assert!(end.x.abs() < 1e-6 && end.y.abs() < 1e-6, "{end:?}");
     assert!((end.heading.rem_euclid(2.0 * std::f64::consts::PI)).abs() < 1e-6);
     // Mid-way through the first half-circle: on a circle of the radius around (L, R).
-    let mid = course.path.at(p.straight_m + std::f64::consts::PI * p.radius_m / 2.0);
+    let mid = course
+        .path
+        .at(p.straight_m + std::f64::consts::PI * p.radius_m / 2.0);
     let r = (mid.x - p.straight_m).hypot(mid.y - p.radius_m);
     assert!((r - p.radius_m).abs() < 1e-3, "{r}");
     assert!((mid.curvature - 1.0 / p.radius_m).abs() < 1e-12);
@@ -148,7 +160,11 @@ fn saf_3_a_simulated_fall_stops_the_device() {
     let d = device();
     let s = run(&w, &d, &spec(&w, 1, 0, Interface::Torso, Task::Stop), None);
     assert_eq!(s.falls, 1, "{:?}", s.safety_stops);
-    let stop = s.safety_stops.iter().find(|x| x.rule == "SAF-3").expect("SAF-3");
+    let stop = s
+        .safety_stops
+        .iter()
+        .find(|x| x.rule == "SAF-3")
+        .expect("SAF-3");
     assert_eq!(stop.state, State::Estop);
     // From the fall on, the command is zero at once and the device comes to rest.
     let after: Vec<_> = s.rows.iter().filter(|r| r.t >= stop.t).collect();
@@ -165,7 +181,11 @@ fn saf_4_an_imu_dropout_faults_and_stops_the_device() {
     w.tasks.timeout_s = 60.0;
     let d = device();
     let s = run(&w, &d, &spec(&w, 1, 0, Interface::Torso, Task::Stop), None);
-    let stop = s.safety_stops.iter().find(|x| x.rule == "SAF-4").expect("SAF-4");
+    let stop = s
+        .safety_stops
+        .iter()
+        .find(|x| x.rule == "SAF-4")
+        .expect("SAF-4");
     assert_eq!(stop.state, State::Fault);
     assert!(stop.t > 50.0 && stop.t < 50.0 + 0.2, "{}", stop.t);
     let last = s.rows.last().expect("rows");
@@ -219,7 +239,10 @@ fn calibration_recovers_the_sensor_sensitivities() {
     let reference = products[..4].iter().sum::<f64>() / 4.0;
     for (i, p) in products.iter().enumerate() {
         let tol = if i == 4 { 0.10 } else { 0.03 };
-        assert!((p / reference - 1.0).abs() < tol, "sensor {i}: {products:?}");
+        assert!(
+            (p / reference - 1.0).abs() < tol,
+            "sensor {i}: {products:?}"
+        );
     }
     // And the sensitivities really differ, so this is not trivially true.
     let spread = array.sensitivity.iter().cloned().fold(f64::MIN, f64::max)

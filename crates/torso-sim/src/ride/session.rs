@@ -615,10 +615,7 @@ pub fn run(
                     // has passed, as they learned in practice.
                     let ahead = wrap(*heading - (vehicle.heading + vehicle.w * anticipation));
                     if can_drive {
-                        want = (
-                            0.0,
-                            ahead.clamp(-0.5 * device.w_max, 0.5 * device.w_max),
-                        );
+                        want = (0.0, ahead.clamp(-0.5 * device.w_max, 0.5 * device.w_max));
                     }
                     if err.abs() < 5f64.to_radians() && vehicle.w.abs() < 0.05 {
                         done = true;

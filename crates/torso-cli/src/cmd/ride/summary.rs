@@ -1,10 +1,11 @@
 //! Per-session metrics, their summary per interface and the paired Wilcoxon tests over riders,
 //! as the table `torso ride` prints and the JSON it writes.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
-use torso_eval::study::MetricRow;
+use torso_eval::accel::{self, OdomSample};
+use torso_eval::path::{self, Point, TrackSample, Window};
 use torso_eval::wilcoxon::{Options, wilcoxon_paired};
 use torso_sim::ride::{Interface, Session, Task};
 
@@ -19,6 +20,9 @@ pub struct SessionMetrics {
     pub task: Task,
     /// Path sets that crossed the finish: `(label, start, finish)`.
     pub path_sets: Vec<(String, f64, f64)>,
+    /// `CT`, `A_e`, `A_e_max`, `A_a_paper`, `A_a_mean` of the path task, computed by
+    /// `torso-eval` from the recording (the same functions `torso eval runs` runs on the files).
+    pub path_values: Vec<(&'static str, f64)>,
     /// Mean signed stop error over the trials (m, positive = past the line).
     pub stop_overshoot: Option<f64>,
     /// Distance travelled while meaning to stand still at the tables (m).
@@ -39,11 +43,44 @@ impl SessionMetrics {
     /// The metrics of `s`.
     pub fn of(s: &Session) -> Result<SessionMetrics> {
         let complete = s.abandoned.is_none();
-        let path_sets = s
+        let path_sets: Vec<(String, f64, f64)> = s
             .legs
             .iter()
             .filter_map(|l| l.finish.map(|f| (l.label.clone(), l.start, f)))
             .collect();
+        let mut path_values = Vec::new();
+        let reference: Vec<Point> = s.reference.iter().map(|&(x, y)| Point { x, y }).collect();
+        for (label, a, b) in &path_sets {
+            let rows = s.rows.iter().filter(|r| r.t >= a - 1e-9 && r.t <= b + 1e-9);
+            let track: Vec<TrackSample> = rows
+                .clone()
+                .map(|r| TrackSample {
+                    t: r.t,
+                    x: r.x,
+                    y: r.y,
+                })
+                .collect();
+            let m = path::evaluate(&reference, &track, Window::default())
+                .with_context(|| format!("{} {label} set", s.spec.traits.id))?;
+            match label.as_str() {
+                "slow" => {
+                    let odom: Vec<OdomSample> = rows
+                        .map(|r| OdomSample {
+                            t: r.t,
+                            v: r.v,
+                            w: r.w,
+                        })
+                        .collect();
+                    let acc = accel::evaluate(&odom)
+                        .with_context(|| format!("{} slow set", s.spec.traits.id))?;
+                    path_values.push(("A_e", m.cross_error_mean_m));
+                    path_values.push(("A_e_max", m.cross_error_max_m));
+                    path_values.push(("A_a_paper", acc.a_a_paper));
+                    path_values.push(("A_a_mean", acc.a_a_mean));
+                }
+                _ => path_values.push(("CT", m.completion_time_s)),
+            }
+        }
         let stops: Vec<f64> = s.legs.iter().filter_map(|l| l.stop_error).collect();
         let stop_overshoot = (s.spec.task == Task::Stop && complete && !stops.is_empty())
             .then(|| stops.iter().sum::<f64>() / stops.len() as f64);
@@ -69,6 +106,7 @@ impl SessionMetrics {
             interface: s.spec.interface,
             task: s.spec.task,
             path_sets,
+            path_values,
             stop_overshoot,
             unintended_motion,
             transfer_time,
@@ -139,9 +177,8 @@ fn mean_sd(v: &[f64]) -> Value {
 }
 
 impl Report {
-    /// Builds the report from the session metrics and the metrics table rows (which hold
-    /// `CT`, `A_e` and `A_a` from `torso eval runs`).
-    pub fn build(sessions: &[SessionMetrics], table: &[MetricRow]) -> Result<Report> {
+    /// Builds the report from the session metrics.
+    pub fn build(sessions: &[SessionMetrics]) -> Result<Report> {
         let mut values: BTreeMap<&'static str, BTreeMap<String, BTreeMap<String, f64>>> =
             BTreeMap::new();
         let mut counts = BTreeMap::new();
@@ -155,7 +192,11 @@ impl Report {
             c.1 += s.falls;
             c.2 += usize::from(s.abandoned.is_some());
             c.3 += usize::from(!s.calibrated);
-            for (m, v) in s.task_values() {
+            for (m, v) in s
+                .task_values()
+                .into_iter()
+                .chain(s.path_values.iter().copied())
+            {
                 values
                     .entry(i)
                     .or_default()
@@ -163,19 +204,6 @@ impl Report {
                     .or_default()
                     .insert(s.rider.clone(), v);
             }
-        }
-        for r in table {
-            let i = match r.interface.as_str() {
-                "torso" => "torso",
-                "joystick" => "joystick",
-                _ => continue,
-            };
-            values
-                .entry(i)
-                .or_default()
-                .entry(r.metric.clone())
-                .or_default()
-                .insert(r.participant.clone(), r.value);
         }
         Ok(Report {
             values,

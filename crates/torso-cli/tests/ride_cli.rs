@@ -1,0 +1,250 @@
+//! End-to-end tests of `torso ride`, running the real binary as a user would: determinism,
+//! the JSON summary, the files `torso eval` reads, the course export, the smoothing comparison
+//! and errors in the world file.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn torso(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_torso"))
+        .args(args)
+        .output()
+        .expect("run torso")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("dir") {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p
+                    .strip_prefix(dir)
+                    .expect("prefix")
+                    .to_string_lossy()
+                    .into_owned();
+                out.push((rel, std::fs::read(&p).expect("file")));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn ride(out: &Path, extra: &[&str]) -> Output {
+    let o = out.to_string_lossy().into_owned();
+    let mut args = vec!["ride", "--out", o.as_str(), "--figures", "none"];
+    args.extend_from_slice(extra);
+    torso(&args)
+}
+
+#[test]
+fn same_seed_same_bytes_different_seed_differs() {
+    let d = tempfile::tempdir().expect("tmp");
+    let args = [
+        "--riders", "2", "--task", "stop", "--format", "json", "--seed", "3",
+    ];
+    let a = ride(&d.path().join("a"), &args);
+    let b = ride(&d.path().join("b"), &args);
+    assert!(a.status.success(), "{}", text(&a.stderr));
+    assert_eq!(a.stdout, b.stdout);
+    let fa = files(&d.path().join("a"));
+    assert!(fa.len() > 10, "{} files", fa.len());
+    assert_eq!(fa, files(&d.path().join("b")));
+    let mut other = args;
+    other[7] = "4";
+    let c = ride(&d.path().join("c"), &other);
+    assert!(c.status.success());
+    assert_ne!(a.stdout, c.stdout);
+}
+
+#[test]
+fn json_summary_has_every_documented_key() {
+    let d = tempfile::tempdir().expect("tmp");
+    let o = ride(
+        d.path(),
+        &["--riders", "2", "--task", "stop", "--format", "json"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).expect("json");
+    for iface in ["torso", "joystick"] {
+        let i = &v["interfaces"][iface];
+        assert_eq!(i["riders"], 2, "{v}");
+        for k in [
+            "ct_s",
+            "a_e_m",
+            "a_a",
+            "stop_overshoot_m",
+            "unintended_motion_m",
+        ] {
+            assert!(i.get(k).is_some(), "{iface}.{k} missing: {v}");
+        }
+        assert!(i["safety_stops"].is_u64() && i["falls"].is_u64());
+        // The stop task ran: its overshoot has a mean and an sd over the two riders.
+        assert!(i["stop_overshoot_m"]["mean"].is_f64(), "{v}");
+        assert!(i["stop_overshoot_m"]["sd"].is_f64(), "{v}");
+        // The path task did not run.
+        assert!(i["ct_s"].is_null());
+    }
+    for k in ["ct", "a_e", "a_a"] {
+        assert!(v["wilcoxon"].get(k).is_some(), "wilcoxon.{k}");
+    }
+    assert!(v["wilcoxon"]["stop_overshoot"]["pvalue"].is_f64(), "{v}");
+    // The same object is in summary.json.
+    let file: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.path().join("summary.json")).expect("summary"))
+            .expect("json");
+    assert_eq!(file, v);
+}
+
+#[test]
+fn path_runs_feed_torso_eval_unchanged() {
+    let d = tempfile::tempdir().expect("tmp");
+    let o = ride(d.path(), &["--riders", "2", "--task", "path"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let stdout = text(&o.stdout);
+    assert!(
+        stdout.contains("CT (s)") && stdout.contains("A_e (m)"),
+        "{stdout}"
+    );
+    let runs = d.path().join("runs.csv");
+    let runs_text = std::fs::read_to_string(&runs).expect("runs.csv");
+    assert_eq!(runs_text.lines().count(), 1 + 2 * 2 * 2, "{runs_text}");
+    // `torso eval runs` over the written runs gives what ride put in metrics.csv.
+    let e = torso(&["eval", "runs", "--runs", &runs.to_string_lossy()]);
+    assert!(e.status.success(), "{}", text(&e.stderr));
+    let metrics = std::fs::read_to_string(d.path().join("metrics.csv")).expect("metrics");
+    for line in text(&e.stdout).lines() {
+        assert!(
+            metrics.lines().any(|m| m == line),
+            "{line} not in metrics.csv"
+        );
+    }
+    // And the study report works on it.
+    let report = d.path().join("report");
+    let s = torso(&[
+        "eval",
+        "study",
+        "--metrics",
+        &d.path().join("metrics.csv").to_string_lossy(),
+        "--out",
+        &report.to_string_lossy(),
+    ]);
+    assert!(s.status.success(), "{}", text(&s.stderr));
+    let md = std::fs::read_to_string(report.join("report.md")).expect("report.md");
+    assert!(md.contains("CT"), "{md}");
+}
+
+#[test]
+fn export_course_writes_a_reference_eval_reads() {
+    let d = tempfile::tempdir().expect("tmp");
+    let path = d.path().join("course.csv");
+    let o = torso(&["ride", "--export-course", &path.to_string_lossy()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let body = std::fs::read_to_string(&path).expect("course");
+    let mut lines = body.lines();
+    assert_eq!(lines.next(), Some("x,y"));
+    assert_eq!(lines.next(), Some("0,0"));
+    assert!(body.lines().count() > 500);
+    // A track along the first straight is on the course: zero cross error.
+    let track = d.path().join("track.csv");
+    std::fs::write(&track, "t,x,y\n0,0,0\n1,1,0\n2,2,0\n").expect("track");
+    let e = torso(&[
+        "eval",
+        "path",
+        "--reference",
+        &path.to_string_lossy(),
+        "--track",
+        &track.to_string_lossy(),
+        "--format",
+        "json",
+    ]);
+    assert!(e.status.success(), "{}", text(&e.stderr));
+    let v: serde_json::Value = serde_json::from_str(text(&e.stdout).trim()).expect("json");
+    assert!(v["cross_error_mean_m"].as_f64().expect("a_e") < 1e-9, "{v}");
+}
+
+#[test]
+fn a_bad_world_value_names_the_file_and_key_and_writes_nothing() {
+    let d = tempfile::tempdir().expect("tmp");
+    let world = d.path().join("ride.toml");
+    let out = d.path().join("out");
+    for (body, needle) in [
+        (
+            "[course]\nradius_m = 0.1\n",
+            "`course.radius_m`: expected a radius",
+        ),
+        ("[course]\nradius = 2.0\n", "unknown field `radius`"),
+        ("[imu]\nloss = 1.5\n", "`imu.loss`: expected a fraction"),
+        (
+            "[torso_rider]\nmax_bend_deg = [15, 20, 45, 20, 15]\n",
+            "max_bend_deg[2]",
+        ),
+    ] {
+        std::fs::write(&world, body).expect("world");
+        let o = ride(
+            &out,
+            &["--world", &world.to_string_lossy(), "--riders", "1"],
+        );
+        assert!(!o.status.success(), "{body}");
+        let err = text(&o.stderr);
+        assert!(err.contains("ride.toml"), "{err}");
+        assert!(err.contains(needle), "{body}: {err}");
+        assert!(!out.exists(), "nothing written for {body}");
+    }
+}
+
+#[test]
+fn default_world_is_a_valid_world_file() {
+    let d = tempfile::tempdir().expect("tmp");
+    let o = torso(&["ride", "--default-world"]);
+    assert!(o.status.success());
+    let world = d.path().join("ride.toml");
+    std::fs::write(&world, &o.stdout).expect("write");
+    let e = torso(&[
+        "ride",
+        "--world",
+        &world.to_string_lossy(),
+        "--export-course",
+        &d.path().join("c.csv").to_string_lossy(),
+    ]);
+    assert!(e.status.success(), "{}", text(&e.stderr));
+}
+
+#[test]
+fn compare_smoothing_reports_delay_per_variant() {
+    let d = tempfile::tempdir().expect("tmp");
+    let o = ride(
+        d.path(),
+        &[
+            "--riders",
+            "2",
+            "--task",
+            "stop",
+            "--compare",
+            "smoothing",
+            "--format",
+            "json",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).expect("json");
+    assert_eq!(v["compare"], "smoothing");
+    let delay = |k: &str| v["variants"][k]["smoothing_delay_s"].as_f64().expect(k);
+    // The filter's own delay: none < fir < ema at the defaults (tau 0.095 s vs one step).
+    assert!(
+        delay("none") < delay("fir") && delay("fir") < delay("ema"),
+        "{v}"
+    );
+    for k in ["none", "fir", "ema"] {
+        assert!(v["variants"][k]["command_delay_s"].as_f64().expect(k) >= delay(k) - 1e-9);
+        assert_eq!(v["variants"][k]["interfaces"]["torso"]["riders"], 2, "{v}");
+    }
+}
