@@ -1,7 +1,8 @@
 //! `torso`: one command-line tool over the whole torso stack.
 //!
 //! Each subcommand lives in its own module under `cmd/`; this file only parses arguments and
-//! dispatches. Errors are reported with their full cause chain and a non-zero exit code.
+//! dispatches. Errors are reported once (each cause only when the message does not already
+//! hold it) with a non-zero exit code; a closed stdout pipe ends the program quietly.
 
 mod cmd;
 mod inputs;
@@ -47,7 +48,41 @@ enum Command {
     Stats(cmd::stats::StatsCmd),
 }
 
+/// A closed pipe on stdout (`torso … | head`) ends the program quietly: `print!` panics on
+/// `EPIPE`, and this hook turns exactly that panic into a clean exit; every other panic keeps
+/// the default report.
+fn quiet_on_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
+}
+
+/// The error and its causes, each cause only when its text is not already in what was said
+/// (most messages here already include their source).
+fn report(e: &anyhow::Error) -> String {
+    let mut out = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !out.contains(&c) {
+            out.push_str(": ");
+            out.push_str(&c);
+        }
+    }
+    out
+}
+
 fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Config(c) => cmd::config::run(c),
@@ -63,8 +98,17 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // A command that writes stdout itself sees the closed pipe as an error: also quiet.
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", report(&e));
             ExitCode::FAILURE
         }
     }

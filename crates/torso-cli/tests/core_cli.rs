@@ -196,3 +196,18 @@ fn sensor_count_follows_the_config() {
     let err = text(&torso(&["config", "check", &cfg, "--profile", &five], "").stderr);
     assert!(err.contains("calibration.fsr_offsets_us"), "{err}");
 }
+
+#[test]
+fn an_error_is_printed_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.toml");
+    let out = torso(&["config", "check", &missing.to_string_lossy()], "");
+    assert!(!out.status.success());
+    let err = text(&out.stderr);
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    let bad = write(dir.path(), "bad.toml", "[mapping]\ntheta_fst_deg = 10\n");
+    let out = torso(&["config", "check", &bad], "");
+    let err = text(&out.stderr);
+    assert_eq!(err.matches("theta_fst_deg").count(), 1, "{err}");
+}
