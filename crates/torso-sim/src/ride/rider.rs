@@ -109,6 +109,10 @@ impl Traits {
     }
 }
 
+/// Within this distance of the point where they mean to stop, riders consider themselves
+/// there and ask for nothing more (no creeping the last centimetres).
+pub const STOP_TOLERANCE_M: f64 = 0.05;
+
 /// Pure-pursuit guidance along a path, with a planned speed profile.
 #[derive(Debug, Clone)]
 pub struct Guide {
@@ -117,6 +121,7 @@ pub struct Guide {
     /// Progress along it (m).
     pub s: f64,
     speeds: Vec<f64>,
+    stop: f64,
     lookahead_s: f64,
     lookahead_min: f64,
     interface: Interface,
@@ -170,6 +175,7 @@ impl Guide {
             path,
             s: 0.0,
             speeds,
+            stop,
             lookahead_s: world.rider.lookahead_s,
             lookahead_min: world.rider.lookahead_min_m,
             interface,
@@ -189,9 +195,18 @@ impl Guide {
 
     /// The planned speed at progress `s`.
     pub fn planned(&self, s: f64) -> f64 {
-        let p = self.path.at(s);
-        let i = ((p.s / self.path.spacing) as usize).min(self.speeds.len() - 1);
-        self.speeds[i]
+        if s >= self.stop - STOP_TOLERANCE_M {
+            return 0.0;
+        }
+        let pts = &self.path.points;
+        let i = pts.partition_point(|p| p.s <= s).clamp(1, pts.len() - 1);
+        let (a, b) = (&pts[i - 1], &pts[i]);
+        let f = if b.s > a.s {
+            ((s - a.s) / (b.s - a.s)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.speeds[i - 1] + f * (self.speeds[i] - self.speeds[i - 1])
     }
 
     /// Updates the progress from the pose and returns the wanted `(v, w)`.
@@ -221,8 +236,15 @@ impl Guide {
             .planned(self.s)
             .min(self.planned(self.s + v_now.max(0.0) * self.anticipation_s));
         let ld = self.lookahead_min.max(self.lookahead_s * v_now.max(v_plan));
+        // Past the end of the path the target runs on along its last heading.
+        let end = self.path.length();
         let target = self.path.at(self.s + ld);
-        let (dx, dy) = (target.x - x, target.y - y);
+        let over = (self.s + ld - end).max(0.0);
+        let (tx, ty) = (
+            target.x + over * target.heading.cos(),
+            target.y + over * target.heading.sin(),
+        );
+        let (dx, dy) = (tx - x, ty - y);
         let (c, s) = (heading.cos(), heading.sin());
         let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
         let d = lx.hypot(ly).max(1e-6);

@@ -578,13 +578,20 @@ pub fn run(
                     }
                     if let Some(line) = stop_at {
                         let near = guide.s > *line - 1.0;
-                        if near && vehicle.v.abs() < 0.01 && vehicle.w.abs() < 0.02 {
+                        // Scored once the device is at rest and the rider asks for nothing.
+                        if near
+                            && vehicle.v.abs() < 0.01
+                            && vehicle.w.abs() < 0.02
+                            && w == (0.0, 0.0)
+                        {
                             settled_for += dt;
                         } else {
                             settled_for = 0.0;
                         }
                         if settled_for >= world.tasks.settle_s {
-                            stop_error = Some(guide.s - *line);
+                            // Where the device really is (the rider's sense of it may be off).
+                            let at = guide.path.project(vehicle.x, vehicle.y, guide.s, 2.0, 2.0);
+                            stop_error = Some(at - *line);
                             done = true;
                         }
                     }

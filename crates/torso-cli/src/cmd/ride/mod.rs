@@ -73,8 +73,8 @@ pub struct RideArgs {
     /// A rider profile every torso rider uses instead of calibrating.
     #[arg(long, value_name = "FILE")]
     profile: Option<PathBuf>,
-    /// The simulated world (ride.toml: [vehicle], [course], [fsr], [imu], [rider],
-    /// [joystick_rider], [torso_rider], [tasks], [faults]); the documented defaults when omitted.
+    /// The simulated world (ride.toml, sections vehicle, course, fsr, imu, rider,
+    /// joystick_rider, torso_rider, tasks, faults); the documented defaults when omitted.
     #[arg(long, value_name = "FILE")]
     world: Option<PathBuf>,
     /// Output directory.
