@@ -386,8 +386,8 @@ pub struct InternalModel {
 }
 
 fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64, goal: f64) -> f64 {
-    // f is non-decreasing on [lo, hi].
-    for _ in 0..50 {
+    // f is non-decreasing on [lo, hi]; 32 halvings leave an interval below 1e-9 of it.
+    for _ in 0..32 {
         let mid = 0.5 * (lo + hi);
         if f(mid) < goal {
             lo = mid;

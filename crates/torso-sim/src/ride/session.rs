@@ -789,17 +789,24 @@ pub fn run(
                 tilt_err += (m.tilt_error_deg_per_mps2.to_radians() * vehicle.accel - tilt_err)
                     / m.tilt_error_tau_s
                     * h;
-                let base_q = quat_rpy(0.0, -vehicle.pitch, vehicle.heading);
-                let roll = m.roll_per_delta_deg.to_radians() * trunk.delta;
-                let bar_q = base_q
-                    .hamilton(Quat::from_axis_angle([0.0, 1.0, 0.0], trunk.theta))
-                    .hamilton(Quat::from_axis_angle([1.0, 0.0, 0.0], roll));
-                while base_link.due(tk + h) {
-                    base_link
-                        .sample(base_q.hamilton(Quat::from_axis_angle([0.0, 1.0, 0.0], tilt_err)));
-                }
-                while bar_link.due(tk + h) {
-                    bar_link.sample(bar_q);
+                // The true orientations, only when an IMU takes a sample.
+                let (base_due, bar_due) = (base_link.due(tk + h), bar_link.due(tk + h));
+                if torso && (base_due || bar_due) {
+                    let base_q = quat_rpy(0.0, -vehicle.pitch, vehicle.heading);
+                    while base_link.due(tk + h) {
+                        base_link.sample(
+                            base_q.hamilton(Quat::from_axis_angle([0.0, 1.0, 0.0], tilt_err)),
+                        );
+                    }
+                    if bar_due {
+                        let roll = m.roll_per_delta_deg.to_radians() * trunk.delta;
+                        let bar_q = base_q
+                            .hamilton(Quat::from_axis_angle([0.0, 1.0, 0.0], trunk.theta))
+                            .hamilton(Quat::from_axis_angle([1.0, 0.0, 0.0], roll));
+                        while bar_link.due(tk + h) {
+                            bar_link.sample(bar_q);
+                        }
+                    }
                 }
                 moved += vehicle.v.abs() * h;
             }
