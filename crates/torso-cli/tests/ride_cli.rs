@@ -248,3 +248,34 @@ fn compare_smoothing_reports_delay_per_variant() {
         assert_eq!(v["variants"][k]["interfaces"]["torso"]["riders"], 2, "{v}");
     }
 }
+
+#[test]
+fn a_sessions_folder_it_did_not_write_is_left_alone() {
+    let d = tempfile::tempdir().expect("tmp");
+    let mine = d.path().join("sessions").join("notes.txt");
+    std::fs::create_dir_all(mine.parent().expect("parent")).expect("dir");
+    std::fs::write(&mine, "precious").expect("write");
+    let o = ride(d.path(), &["--riders", "1", "--task", "stop"]);
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("was not written by torso ride"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&mine).expect("kept"), "precious");
+    // A folder torso ride wrote is replaced on the next ride.
+    let out = d.path().join("ride");
+    assert!(
+        ride(&out, &["--riders", "1", "--task", "stop"])
+            .status
+            .success()
+    );
+    let stale = out.join("sessions").join("P09-torso-stop");
+    std::fs::create_dir_all(&stale).expect("dir");
+    assert!(
+        ride(&out, &["--riders", "1", "--task", "stop"])
+            .status
+            .success()
+    );
+    assert!(!stale.exists());
+}

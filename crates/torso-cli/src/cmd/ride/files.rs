@@ -37,16 +37,31 @@ pub fn write_xy(path: &Path, points: &[(f64, f64)]) -> Result<()> {
     write_text(path, &s)
 }
 
-/// Creates the output directory and clears what an earlier ride wrote there.
+/// The file that marks a directory as written by `torso ride`.
+pub const MARKER: &str = ".torso-ride";
+
+/// Creates the output directory and clears the sessions an earlier ride wrote there. A
+/// `sessions` folder that `torso ride` did not write (no marker file) is left alone and is an
+/// error: nothing of the user's is ever deleted.
 pub fn prepare_out(dir: &Path) -> Result<()> {
+    let sessions = dir.join("sessions");
+    let marker = dir.join(MARKER);
+    if sessions.exists() && !marker.exists() {
+        anyhow::bail!(
+            "{}: exists and was not written by torso ride; choose another --out",
+            sessions.display()
+        );
+    }
     std::fs::create_dir_all(dir)
         .with_context(|| format!("{}: cannot create the output directory", dir.display()))?;
-    let sessions = dir.join("sessions");
     if sessions.is_dir() {
         std::fs::remove_dir_all(&sessions)
             .with_context(|| format!("{}: cannot clear", sessions.display()))?;
     }
-    Ok(())
+    write_text(
+        &marker,
+        "written by torso ride: its sessions/ folder is replaced on every ride\n",
+    )
 }
 
 /// The directory of one session, relative to the output directory.
