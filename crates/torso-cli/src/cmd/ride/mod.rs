@@ -198,7 +198,7 @@ pub fn run(a: RideArgs) -> Result<()> {
         let course = Course::new(&world.course, world.tasks.runout_m);
         files::write_xy(path, &course.reference())?;
         eprintln!(
-            "wrote {} (figure-8, {} laps of {:.2} m)",
+            "wrote {} (figure-8, {} laps of {:.2} m each)",
             path.display(),
             world.course.laps,
             course.lap_length
@@ -265,7 +265,11 @@ pub fn run(a: RideArgs) -> Result<()> {
                 if figs.is_empty() {
                     String::new()
                 } else {
-                    format!(", {} figures", figs.len())
+                    format!(
+                        ", {} figure{}",
+                        figs.len(),
+                        if figs.len() == 1 { "" } else { "s" }
+                    )
                 }
             );
             println!(
