@@ -6,6 +6,7 @@
 //! - [`vehicle`]: the differential drive behind its low-level velocity loop.
 //! - [`sensors`]: FSR voltages and IMU orientations over a Bluetooth-like link.
 //! - [`rider`]: the two-level human model (guidance, then joystick hand or torso trunk).
+//! - [`record`]: what a session is and records; the tasks as legs live in a private `plan`.
 //! - [`session`]: one rider, interface and task, step by step through `Controller::step`.
 //!
 //! Kept apart from the coupling study (`crate::model` and friends), which it does not use
@@ -13,7 +14,9 @@
 
 pub mod course;
 pub mod params;
+mod plan;
 pub mod probe;
+pub mod record;
 pub mod rider;
 pub mod rng;
 pub mod sensors;
