@@ -11,11 +11,23 @@ use crate::{Channels, MAX_FSRS, rad_from_deg};
 use core::fmt;
 
 /// What is wrong with one value of a configuration or profile.
+///
+/// Array elements are named 0-based with brackets (`alpha[2]`), with the sensor (numbered from 1,
+/// like the `fsrN` columns of a recording) or the posture they belong to, e.g. `alpha[2] (FSR 3)`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Problem {
     /// The value is outside its allowed range.
     Range {
         /// What was expected, e.g. "a finite number > 0".
+        expected: &'static str,
+        /// The value found.
+        found: f64,
+    },
+    /// One element of an array is outside its allowed range.
+    Element {
+        /// The element's index (0-based).
+        index: usize,
+        /// What was expected of every element.
         expected: &'static str,
         /// The value found.
         found: f64,
@@ -27,21 +39,37 @@ pub enum Problem {
         /// The number found.
         found: usize,
     },
-    /// The value must be greater than another key's value.
+    /// A threshold has the wrong sign: backward thresholds lie below 0, forward ones above.
+    Sign {
+        /// The threshold's symbol, e.g. `θ_BT`.
+        symbol: &'static str,
+        /// Whether it must be negative (a backward threshold).
+        negative: bool,
+        /// The value found.
+        found: f64,
+    },
+    /// Two thresholds are out of order: this key's value must lie below (or above) another's.
     Order {
-        /// The key it must exceed.
-        must_exceed: &'static str,
-        /// That key's value.
+        /// Whether this key must be below the other (`true`) or above it (`false`).
+        below: bool,
+        /// The other key.
+        other: &'static str,
+        /// The other key's value.
         bound: f64,
         /// This key's value.
         found: f64,
     },
-    /// Element `index` of an array that must strictly increase does not.
+    /// Element `index` of an array that must strictly increase does not exceed its predecessor
+    /// by at least `min_step`.
     NotIncreasing {
-        /// Index (0-based) of the first element not greater than its predecessor.
+        /// Index (0-based) of the first element that does not exceed its predecessor enough.
         index: usize,
         /// Smallest allowed step between neighbours.
         min_step: f64,
+        /// The predecessor's value (element `index - 1`).
+        previous: f64,
+        /// This element's value.
+        value: f64,
     },
     /// The array strictly decreases: the sensors are wired or listed in mirrored order.
     Mirrored,
@@ -49,28 +77,113 @@ pub enum Problem {
     Singular,
 }
 
-impl fmt::Display for Problem {
+/// The order the thresholds must keep, as printed in messages.
+const THRESHOLD_ORDER: &str =
+    "theta_bst < theta_bm < theta_bt < 0 < theta_ft < theta_fm_default < theta_fst";
+
+/// The five calibration postures in profile order.
+const POSTURES: [&str; 5] = ["SC", "TR", "BF", "TL", "SCC"];
+
+/// Element `index` of the array at `key`, in the user's words: `alpha[2] (FSR 3)`,
+/// `k_fm[4] (SCC)`, or `element [i]` without a key.
+struct ElementName<'a> {
+    key: &'a str,
+    index: usize,
+}
+
+impl fmt::Display for ElementName<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
+        let short = self.key.rsplit('.').next().unwrap_or(self.key);
+        let i = self.index;
+        if short.is_empty() {
+            return write!(f, "element [{i}]");
+        }
+        write!(f, "{short}[{i}]")?;
+        match short {
+            "alpha" | "fsr_offsets_us" | "locations" => write!(f, " (FSR {})", i + 1),
+            "delta_postures" | "k_fm" => match POSTURES.get(i) {
+                Some(p) => write!(f, " ({p})"),
+                None => Ok(()),
+            },
+            _ => Ok(()),
+        }
+    }
+}
+
+/// A [`Problem`] worded for the key it belongs to (see [`Problem::for_key`]).
+pub struct KeyedProblem<'a> {
+    problem: &'a Problem,
+    key: &'a str,
+}
+
+impl Problem {
+    /// The problem worded for `key` (array elements named `alpha[2] (FSR 3)`); the plain
+    /// [`Display`](fmt::Display) says `element [2]` instead.
+    pub fn for_key<'a>(&'a self, key: &'a str) -> KeyedProblem<'a> {
+        KeyedProblem { problem: self, key }
+    }
+}
+
+impl fmt::Display for KeyedProblem<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let key = self.key;
+        let at = |index| ElementName { key, index };
+        match self.problem {
             Problem::Range { expected, found } => write!(f, "expected {expected}, found {found}"),
+            Problem::Element {
+                index,
+                expected,
+                found,
+            } => write!(f, "{} = {found}: expected {expected}", at(*index)),
             Problem::Length { expected, found } => {
                 write!(f, "expected {expected}, found {found} elements")
             }
+            Problem::Sign {
+                symbol,
+                negative: true,
+                found,
+            } => write!(
+                f,
+                "expected a negative angle ({symbol} is a backward threshold and lies below 0), found {found}"
+            ),
+            Problem::Sign {
+                symbol,
+                negative: false,
+                found,
+            } => write!(
+                f,
+                "expected a positive angle ({symbol} is a forward threshold and lies above 0), found {found}"
+            ),
             Problem::Order {
-                must_exceed,
+                below,
+                other,
                 bound,
                 found,
             } => write!(
                 f,
-                "expected a value greater than `{must_exceed}` ({bound}), found {found} \
-                 (order: theta_bst < theta_bm < theta_bt < 0 < theta_ft < theta_fm < theta_fst)"
+                "expected an angle {} `{other}` ({bound}), found {found} \
+                 (order: {THRESHOLD_ORDER}; change this key or `{other}`)",
+                if *below { "below" } else { "above" },
             ),
-            Problem::NotIncreasing { index, min_step } => write!(
-                f,
-                "expected strictly increasing values (steps of at least {min_step}), \
-                 but element {index} is not greater than element {}",
-                index.saturating_sub(1)
-            ),
+            Problem::NotIncreasing {
+                index,
+                min_step,
+                previous,
+                value,
+            } => {
+                let (this, prev) = (at(*index), at(index.saturating_sub(1)));
+                if value > previous {
+                    write!(
+                        f,
+                        "{this} = {value} must exceed {prev} = {previous} by at least {min_step}"
+                    )
+                } else {
+                    write!(
+                        f,
+                        "{this} = {value} must be greater than {prev} = {previous} (values increase)"
+                    )
+                }
+            }
             Problem::Mirrored => write!(
                 f,
                 "expected increasing values, found them decreasing: the sensor order is \
@@ -84,9 +197,15 @@ impl fmt::Display for Problem {
     }
 }
 
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.for_key("").fmt(f)
+    }
+}
+
 /// A configuration or profile value that failed validation, with its dotted key.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("`{key}`: {problem}")]
+#[error("`{key}`: {}", .problem.for_key(.key))]
 pub struct ConfigError {
     /// The dotted key, e.g. `mapping.theta_ft_deg`.
     pub key: &'static str,
@@ -114,6 +233,28 @@ pub(crate) fn check(
     }
 }
 
+/// [`check`] for element `index` of the array at `key`.
+pub(crate) fn check_element(
+    ok: bool,
+    key: &'static str,
+    index: usize,
+    expected: &'static str,
+    found: f64,
+) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            key,
+            problem: Problem::Element {
+                index,
+                expected,
+                found,
+            },
+        })
+    }
+}
+
 pub(crate) fn positive(key: &'static str, v: f64) -> Result<(), ConfigError> {
     check(v.is_finite() && v > 0.0, key, "a finite number > 0", v)
 }
@@ -126,8 +267,7 @@ pub(crate) fn increasing(
     min_step: f64,
 ) -> Result<(), ConfigError> {
     for (i, v) in values.iter().enumerate() {
-        check(v.is_finite(), key, "finite numbers", *v)?;
-        let _ = i;
+        check_element(v.is_finite(), key, i, "a finite number", *v)?;
     }
     if values.len() >= 2 && values.windows(2).all(|w| w[1] < w[0]) {
         return Err(ConfigError {
@@ -136,10 +276,16 @@ pub(crate) fn increasing(
         });
     }
     for i in 1..values.len() {
-        if !(values[i] - values[i - 1] >= min_step && values[i] > values[i - 1]) {
+        let (previous, value) = (values[i - 1], values[i]);
+        if !(value - previous >= min_step && value > previous) {
             return Err(ConfigError {
                 key,
-                problem: Problem::NotIncreasing { index: i, min_step },
+                problem: Problem::NotIncreasing {
+                    index: i,
+                    min_step,
+                    previous,
+                    value,
+                },
             });
         }
     }
@@ -383,6 +529,129 @@ impl Device {
     }
 }
 
+/// One threshold of `P(θ_b)`: its key, symbol, value and default.
+#[derive(Clone, Copy)]
+struct Threshold {
+    key: &'static str,
+    symbol: &'static str,
+    value: f64,
+    default: f64,
+}
+
+/// Checks the thresholds' range, sign (backward ones below 0, forward ones above) and order
+/// `θ_BST < θ_BM < θ_BT < 0 < θ_FT < θ_FM_d < θ_FST`.
+///
+/// When two neighbours are out of order, the key blamed is the one whose value differs from its
+/// default (`defaults`): that is the one the user changed. If both (or neither) differ, the upper
+/// key is blamed. The message always names both keys.
+fn check_thresholds(m: &MappingSection, defaults: &MappingSection) -> Result<(), ConfigError> {
+    let t = |key, symbol, value, default| Threshold {
+        key,
+        symbol,
+        value,
+        default,
+    };
+    let d = defaults;
+    let backward = [
+        t(
+            "mapping.theta_bst_deg",
+            "θ_BST",
+            m.theta_bst_deg,
+            d.theta_bst_deg,
+        ),
+        t(
+            "mapping.theta_bm_deg",
+            "θ_BM",
+            m.theta_bm_deg,
+            d.theta_bm_deg,
+        ),
+        t(
+            "mapping.theta_bt_deg",
+            "θ_BT",
+            m.theta_bt_deg,
+            d.theta_bt_deg,
+        ),
+    ];
+    let forward = [
+        t(
+            "mapping.theta_ft_deg",
+            "θ_FT",
+            m.theta_ft_deg,
+            d.theta_ft_deg,
+        ),
+        t(
+            "mapping.theta_fm_default_deg",
+            "θ_FM_d",
+            m.theta_fm_default_deg,
+            d.theta_fm_default_deg,
+        ),
+        t(
+            "mapping.theta_fst_deg",
+            "θ_FST",
+            m.theta_fst_deg,
+            d.theta_fst_deg,
+        ),
+    ];
+    for (side, negative) in [(&backward, true), (&forward, false)] {
+        for th in side {
+            check(
+                th.value.is_finite() && th.value.abs() < 90.0,
+                th.key,
+                "a finite angle in (-90, 90) degrees",
+                th.value,
+            )?;
+            let ok = if negative {
+                th.value < 0.0
+            } else {
+                th.value > 0.0
+            };
+            if !ok {
+                return Err(ConfigError {
+                    key: th.key,
+                    problem: Problem::Sign {
+                        symbol: th.symbol,
+                        negative,
+                        found: th.value,
+                    },
+                });
+            }
+        }
+    }
+    for side in [&backward[..], &forward[..]] {
+        for w in side.windows(2) {
+            let (lo, hi) = (w[0], w[1]);
+            if hi.value > lo.value {
+                continue;
+            }
+            let lo_changed = lo.value != lo.default;
+            let hi_changed = hi.value != hi.default;
+            let problem = if lo_changed && !hi_changed {
+                ConfigError {
+                    key: lo.key,
+                    problem: Problem::Order {
+                        below: true,
+                        other: hi.key,
+                        bound: hi.value,
+                        found: lo.value,
+                    },
+                }
+            } else {
+                ConfigError {
+                    key: hi.key,
+                    problem: Problem::Order {
+                        below: false,
+                        other: lo.key,
+                        bound: lo.value,
+                        found: hi.value,
+                    },
+                }
+            };
+            return Err(problem);
+        }
+    }
+    Ok(())
+}
+
 impl DeviceConfig {
     /// Checks every value and converts to SI. The first problem found is returned, naming its key.
     pub fn validate(&self) -> Result<Device, ConfigError> {
@@ -419,43 +688,7 @@ impl DeviceConfig {
         )?;
 
         let m = &self.mapping;
-        let chain: [(&'static str, f64); 7] = [
-            ("mapping.theta_bst_deg", m.theta_bst_deg),
-            ("mapping.theta_bm_deg", m.theta_bm_deg),
-            ("mapping.theta_bt_deg", m.theta_bt_deg),
-            ("0", 0.0),
-            ("mapping.theta_ft_deg", m.theta_ft_deg),
-            ("mapping.theta_fm_default_deg", m.theta_fm_default_deg),
-            ("mapping.theta_fst_deg", m.theta_fst_deg),
-        ];
-        for (key, v) in chain {
-            check(
-                v.is_finite() && v.abs() < 90.0,
-                key,
-                "a finite angle in (-90, 90) degrees",
-                v,
-            )
-            .or_else(|e| if key == "0" { Ok(()) } else { Err(e) })?;
-        }
-        for w in chain.windows(2) {
-            let ((lo_key, lo), (hi_key, hi)) = (w[0], w[1]);
-            if !(hi > lo) {
-                // Name the key that is out of place: the upper one, unless it is the 0 anchor.
-                let (key, must_exceed, bound, found) = if hi_key == "0" {
-                    (lo_key, "0 (it must be negative)", 0.0, lo)
-                } else {
-                    (hi_key, lo_key, lo, hi)
-                };
-                return Err(ConfigError {
-                    key,
-                    problem: Problem::Order {
-                        must_exceed,
-                        bound,
-                        found,
-                    },
-                });
-            }
-        }
+        check_thresholds(m, &MappingSection::default())?;
         check(
             m.parabola_ratio.is_finite() && m.parabola_ratio > 0.0 && m.parabola_ratio <= 1.0,
             "mapping.parabola_ratio",
@@ -597,6 +830,8 @@ impl DeviceConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
+    use std::string::ToString;
 
     #[test]
     fn defaults_are_valid() {
@@ -610,20 +845,68 @@ mod tests {
     }
 
     #[test]
-    fn out_of_order_thresholds_name_the_key() {
+    fn out_of_order_thresholds_blame_the_changed_key_and_name_both() {
+        // theta_bm moved above the (default) theta_bt: theta_bm is blamed.
         let mut c = DeviceConfig::default();
-        c.mapping.theta_bm_deg = -2.0; // above theta_bt = -3
+        c.mapping.theta_bm_deg = -2.0;
         let e = err(&c);
-        assert_eq!(e.key, "mapping.theta_bt_deg");
+        assert_eq!(e.key, "mapping.theta_bm_deg");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("expected an angle below `mapping.theta_bt_deg` (-3), found -2"),
+            "{msg}"
+        );
+        // theta_bst raised above the (default) theta_bm: theta_bst is blamed, not theta_bm.
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_bst_deg = -10.0;
+        let e = err(&c);
+        assert_eq!(e.key, "mapping.theta_bst_deg");
+        assert!(
+            e.to_string()
+                .contains("below `mapping.theta_bm_deg` (-12), found -10"),
+            "{e}"
+        );
         let mut c = DeviceConfig::default();
         c.mapping.theta_fm_default_deg = 45.0;
-        assert_eq!(err(&c).key, "mapping.theta_fst_deg");
+        assert_eq!(err(&c).key, "mapping.theta_fm_default_deg");
         let mut c = DeviceConfig::default();
-        c.mapping.theta_bt_deg = 1.0;
-        assert_eq!(err(&c).key, "mapping.theta_bt_deg");
+        c.mapping.theta_fst_deg = 10.0;
+        let e = err(&c);
+        assert_eq!(e.key, "mapping.theta_fst_deg");
+        assert!(
+            e.to_string()
+                .contains("above `mapping.theta_fm_default_deg` (25)"),
+            "{e}"
+        );
+        // Both changed: the upper key is blamed, and the message names the other.
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_bst_deg = -10.0;
+        c.mapping.theta_bm_deg = -11.0;
+        let e = err(&c);
+        assert_eq!(e.key, "mapping.theta_bm_deg");
+        assert!(
+            e.to_string().contains("`mapping.theta_bst_deg` (-10)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn thresholds_on_the_wrong_side_of_zero_say_which_sign() {
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_bt_deg = 3.0;
+        let e = err(&c);
+        assert_eq!(e.key, "mapping.theta_bt_deg");
+        let msg = e.to_string();
+        assert!(msg.contains("expected a negative angle"), "{msg}");
+        assert!(msg.contains("θ_BT") && msg.ends_with("found 3"), "{msg}");
+        let mut c = DeviceConfig::default();
+        c.mapping.theta_bm_deg = 5.0;
+        assert_eq!(err(&c).key, "mapping.theta_bm_deg");
         let mut c = DeviceConfig::default();
         c.mapping.theta_ft_deg = 0.0;
-        assert_eq!(err(&c).key, "mapping.theta_ft_deg");
+        let e = err(&c);
+        assert_eq!(e.key, "mapping.theta_ft_deg");
+        assert!(e.to_string().contains("expected a positive angle"), "{e}");
     }
 
     #[test]
@@ -657,10 +940,14 @@ mod tests {
         c.fsr.locations = Channels::from_slice(&[1.0, 0.5, 0.0, -0.5, -1.0]).unwrap();
         assert_eq!(err(&c).problem, Problem::Mirrored);
         c.fsr.locations = Channels::from_slice(&[-1.0, 0.5, 0.5, 1.0]).unwrap();
-        assert!(matches!(
-            err(&c).problem,
-            Problem::NotIncreasing { index: 2, .. }
-        ));
+        let e = err(&c);
+        assert!(matches!(e.problem, Problem::NotIncreasing { index: 2, .. }));
+        assert!(
+            e.to_string().contains(
+                "locations[2] (FSR 3) = 0.5 must be greater than locations[1] (FSR 2) = 0.5"
+            ),
+            "{e}"
+        );
         c.fsr.locations = Channels::from_slice(&[0.0]).unwrap();
         assert!(matches!(err(&c).problem, Problem::Length { found: 1, .. }));
     }

@@ -1,7 +1,7 @@
 //! A rider's calibration profile (`profiles/NAME.toml`, SPEC §2 and §6): the file type and
 //! [`ProfileFile::validate`], which checks it against the device and fits `k_FM(δ)`.
 
-use crate::config::{ConfigError, Device, Problem, check, increasing, positive};
+use crate::config::{ConfigError, Device, Problem, check, check_element, increasing};
 use crate::posture::PostureMaximum;
 use crate::{Channels, rad_from_deg};
 
@@ -121,11 +121,12 @@ impl ProfileFile {
         let c = &self.calibration;
         let n = device.fsr_count();
         per_sensor("calibration.fsr_offsets_us", &c.fsr_offsets_us, n)?;
-        for &g in &c.fsr_offsets_us {
-            check(
+        for (i, &g) in c.fsr_offsets_us.iter().enumerate() {
+            check_element(
                 g.is_finite() && g >= 0.0,
                 "calibration.fsr_offsets_us",
-                "finite conductances >= 0 µS",
+                i,
+                "a finite conductance >= 0 µS",
                 g,
             )?;
         }
@@ -136,17 +137,24 @@ impl ProfileFile {
             c.theta_b_offset_deg,
         )?;
         per_sensor("calibration.alpha", &c.alpha, n)?;
-        for &a in &c.alpha {
-            positive("calibration.alpha", a)?;
+        for (i, &a) in c.alpha.iter().enumerate() {
+            check_element(
+                a.is_finite() && a > 0.0,
+                "calibration.alpha",
+                i,
+                "a finite weight > 0",
+                a,
+            )?;
         }
         let delta: [f64; 5] = exact("calibration.delta_postures", "5 values", &c.delta_postures)?;
         increasing("calibration.delta_postures", &delta, MIN_POSTURE_SEPARATION)?;
         let (s_min, s_max) = (device.locations[0], device.locations[n - 1]);
-        for d in delta {
-            check(
+        for (j, d) in delta.into_iter().enumerate() {
+            check_element(
                 d >= s_min && d <= s_max,
                 "calibration.delta_postures",
-                "values inside the sensor span [min, max] of fsr.locations",
+                j,
+                "a value inside the sensor span [first, last] of fsr.locations",
                 d,
             )?;
         }
@@ -154,12 +162,13 @@ impl ProfileFile {
         increasing("calibration.beta", &beta, 1e-6)?;
         let k_fm: [f64; 5] = exact("calibration.k_fm", "5 values", &c.k_fm)?;
         let t = &device.thresholds;
-        for k in k_fm {
+        for (j, k) in k_fm.into_iter().enumerate() {
             let theta = k * device.theta_fm_default;
-            check(
+            check_element(
                 k.is_finite() && theta > t.ft && theta < t.fst,
                 "calibration.k_fm",
-                "gains with theta_ft < k_fm * theta_fm_default < theta_fst",
+                j,
+                "a gain with theta_ft_deg < k_fm * theta_fm_default_deg < theta_fst_deg",
                 k,
             )?;
         }
@@ -183,7 +192,9 @@ impl ProfileFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
     use crate::config::DeviceConfig;
+    use std::string::ToString;
 
     fn device() -> Device {
         DeviceConfig::default().validate().unwrap()
@@ -231,6 +242,11 @@ mod tests {
         f.calibration.delta_postures = Channels::from_slice(&[-0.8, -0.4, 0.0, 0.02, 0.8]).unwrap();
         let e = f.validate(&device()).unwrap_err();
         assert!(matches!(e.problem, Problem::NotIncreasing { index: 3, .. }));
+        assert_eq!(
+            e.to_string(),
+            "`calibration.delta_postures`: delta_postures[3] (TL) = 0.02 must exceed \
+             delta_postures[2] (BF) = 0 by at least 0.05"
+        );
     }
 
     #[test]
@@ -239,14 +255,24 @@ mod tests {
         f.calibration.k_fm = Channels::from_slice(&[0.1, 0.8, 1.0, 0.8, 0.6]).unwrap();
         assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.k_fm");
         f.calibration.k_fm = Channels::from_slice(&[0.6, 0.8, 1.7, 0.8, 0.6]).unwrap();
-        assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.k_fm");
+        let e = f.validate(&device()).unwrap_err();
+        assert_eq!(e.key, "calibration.k_fm");
+        assert!(
+            e.to_string().contains("k_fm[2] (BF) = 1.7: expected"),
+            "{e}"
+        );
     }
 
     #[test]
     fn bad_numbers_are_rejected() {
         let mut f = ProfileFile::neutral(5);
         f.calibration.alpha[1] = 0.0;
-        assert_eq!(f.validate(&device()).unwrap_err().key, "calibration.alpha");
+        let e = f.validate(&device()).unwrap_err();
+        assert_eq!(e.key, "calibration.alpha");
+        assert!(
+            e.to_string().contains("alpha[1] (FSR 2) = 0: expected"),
+            "{e}"
+        );
         let mut f = ProfileFile::neutral(5);
         f.calibration.fsr_offsets_us[0] = f64::NAN;
         assert_eq!(
