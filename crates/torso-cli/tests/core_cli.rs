@@ -58,7 +58,7 @@ fn config_check_names_file_key_and_expectation() {
     let err = text(&out.stderr);
     assert!(err.contains("bad.toml"), "{err}");
     assert!(err.contains("mapping.theta_bm_deg"), "{err}");
-    assert!(err.contains("greater than"), "{err}");
+    assert!(err.contains("above `mapping.theta_bst_deg` (-20)"), "{err}");
 
     let cfg = write(dir.path(), "typo.toml", "[safty]\narm_time_s = 1.0\n");
     let err = text(&torso(&["config", "check", &cfg], "").stderr);

@@ -131,6 +131,11 @@ fn example_profile(dir: &Path) -> PathBuf {
 
 /// Replays a stream and parses the output rows.
 fn replay(s: &Stream, with_profile: bool) -> Vec<Row> {
+    replay_with_stderr(s, with_profile).0
+}
+
+/// Replays a stream: the output rows and what was said on stderr.
+fn replay_with_stderr(s: &Stream, with_profile: bool) -> (Vec<Row>, String) {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("frames.csv");
     let output = dir.path().join("out.csv");
@@ -157,7 +162,7 @@ fn replay(s: &Stream, with_profile: bool) -> Vec<Row> {
         lines.next().unwrap(),
         "t,state,v,w,v_raw,w_raw,theta_b_deg,delta,p,fault"
     );
-    lines
+    let rows = lines
         .map(|l| {
             let c: Vec<&str> = l.split(',').collect();
             assert_eq!(c.len(), 10, "{l}");
@@ -168,7 +173,8 @@ fn replay(s: &Stream, with_profile: bool) -> Vec<Row> {
                 fault: c[9].into(),
             }
         })
-        .collect()
+        .collect();
+    (rows, String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 #[test]
@@ -240,10 +246,21 @@ fn saf_5_nan_quaternion_in_a_recording() {
     bad.bar_cells = Some(["NaN", "0", "0", "0"]);
     s.step(&bad);
     s.hold(&at(30.0, FORWARD), 1.0);
-    let rows = replay(&s, true);
+    let (rows, stderr) = replay_with_stderr(&s, true);
     let i = rows.iter().position(|r| r.state == "fault").unwrap();
     assert_eq!(rows[i].fault, "SAF-5");
     assert!(rows[i..].iter().all(|r| r.state == "fault"), "latched");
+    // A faulted stream is a valid recording (exit 0), but the replay says what latched.
+    assert_eq!(i, 420, "the NaN is in data row 421");
+    assert!(
+        stderr.contains("(row 421): fault SAF-5 latched (implausible input")
+            && stderr.contains("and stayed to the end"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("(1 fault or e-stop latched, see above)"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -293,7 +310,11 @@ fn saf_8_reset_in_a_recording() {
     s.step(&r);
     r.reset = false;
     s.hold(&r, 1.2);
-    let rows = replay(&s, true);
+    let (rows, stderr) = replay_with_stderr(&s, true);
+    assert!(
+        stderr.contains("estop SAF-7 latched (e-stop input) until a reset at t="),
+        "{stderr}"
+    );
     let t = |secs: f64| (secs / DT).round() as usize - 1;
     assert_eq!(rows[t(1.4)].state, "estop");
     assert_eq!(rows[t(1.5)].state, "estop");

@@ -94,6 +94,26 @@ impl Rule {
         }
     }
 
+    /// What the rule is about, in a few words for messages, e.g. `"stale input"`.
+    pub fn summary(self) -> &'static str {
+        match self {
+            Rule::Saf1 => "not armed yet",
+            Rule::Saf2 => "over-bend",
+            Rule::Saf3 => "fall: bending angle or rate beyond the fall limits",
+            Rule::Saf4 => "stale input: a sensor stopped reporting, or steps overran",
+            Rule::Saf5 => {
+                "implausible input: a non-finite value, a quaternion far from unit norm, \
+                 or an FSR voltage out of range or saturated"
+            }
+            Rule::Saf6 => "no contact",
+            Rule::Saf7 => "e-stop input",
+            Rule::Saf8 => "reset",
+            Rule::Saf9 => "speed and acceleration limits",
+            Rule::Saf10 => "step overrun",
+            Rule::Saf11 => "calibrating",
+        }
+    }
+
     fn bit(self) -> u16 {
         1 << (self as u16)
     }

@@ -28,6 +28,20 @@ pub enum FileError {
         /// The parser's explanation (with line, column and key).
         message: String,
     },
+    /// An output file's folder does not exist (checked before anything is written).
+    #[error("{path}: cannot write: the folder {folder} does not exist")]
+    NoFolder {
+        /// The file that was to be written.
+        path: PathBuf,
+        /// Its folder.
+        folder: PathBuf,
+    },
+    /// An output path names a folder, not a file.
+    #[error("{path}: cannot write: it is a folder, not a file")]
+    IsFolder {
+        /// The path given.
+        path: PathBuf,
+    },
     /// A value is out of range or inconsistent.
     #[error("{path}: {source}")]
     Invalid {
@@ -59,8 +73,63 @@ fn read(path: &Path) -> Result<String, FileError> {
 fn parse<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, FileError> {
     toml::from_str(text).map_err(|e| FileError::Parse {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
+        message: plain_type_names(e.to_string().trim_end()),
     })
+}
+
+/// Rust type names in a parser's message (serde's "expected f64", "expected u32") said in words
+/// ("expected a number", "expected a whole number >= 0"), for messages shown to users.
+pub fn plain_type_names(message: &str) -> String {
+    const WORDS: [(&str, &str); 12] = [
+        ("f64", "a number"),
+        ("f32", "a number"),
+        ("u8", "a whole number >= 0"),
+        ("u16", "a whole number >= 0"),
+        ("u32", "a whole number >= 0"),
+        ("u64", "a whole number >= 0"),
+        ("usize", "a whole number >= 0"),
+        ("i8", "a whole number"),
+        ("i16", "a whole number"),
+        ("i32", "a whole number"),
+        ("i64", "a whole number"),
+        ("isize", "a whole number"),
+    ];
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    const EXPECTED: &str = "expected ";
+    while let Some(at) = rest.find(EXPECTED) {
+        let (before, after) = rest.split_at(at + EXPECTED.len());
+        out.push_str(before);
+        let word_len = after
+            .find(|c: char| !c.is_ascii_alphanumeric())
+            .unwrap_or(after.len());
+        match WORDS.iter().find(|(rust, _)| *rust == &after[..word_len]) {
+            Some((_, words)) => {
+                out.push_str(words);
+                rest = &after[word_len..];
+            }
+            None => rest = after,
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Checks that `path` can be written as a file: its folder exists and it is not itself a
+/// folder. Commands call this for every output before writing any of them.
+pub fn check_output(path: &Path) -> Result<(), FileError> {
+    if path.is_dir() {
+        return Err(FileError::IsFolder {
+            path: path.to_path_buf(),
+        });
+    }
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => Err(FileError::NoFolder {
+            path: path.to_path_buf(),
+            folder: dir.to_path_buf(),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// Reads and validates a `torso.toml`; `None` gives the built-in defaults of SPEC §6.
@@ -113,42 +182,84 @@ pub fn load_profile(path: Option<&Path>, device: &Device) -> Result<Profile, Fil
 /// Writes `profile` to `path` atomically (temporary file in the same directory, fsync,
 /// rename). An existing file at `path` is replaced only once the new one is complete.
 pub fn save_profile(path: &Path, profile: &ProfileFile) -> Result<(), FileError> {
+    stage_profile(path, profile)?.commit()
+}
+
+/// [`save_profile`] up to the rename: the profile is written to a temporary file beside `path`
+/// and put in place by [`Staged::commit`].
+pub fn stage_profile(path: &Path, profile: &ProfileFile) -> Result<Staged, FileError> {
     let text = toml::to_string(profile).map_err(|e| FileError::Parse {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
     let mut body = String::from("# torso rider profile\n");
     body.push_str(&text);
-    write_atomically(path, body.as_bytes())
+    Staged::write(path, body.as_bytes())
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, fsync, then
 /// rename. On any error the temporary file is removed and `path` is untouched.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let io = |source| FileError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        std::fs::remove_file(&tmp).ok();
-        return Err(io(e));
+    Staged::write(path, bytes)?.commit()
+}
+
+/// An output written completely to a temporary file beside its target, and put in place only
+/// by [`Staged::commit`]. Dropped without a commit, the temporary file is removed. Staging every
+/// output of a command before committing any means a failure leaves none of them half done.
+#[derive(Debug)]
+pub struct Staged {
+    path: PathBuf,
+    tmp: PathBuf,
+    committed: bool,
+}
+
+impl Staged {
+    /// Checks `path` ([`check_output`]) and writes `bytes` to a synced temporary file beside it.
+    pub fn write(path: &Path, bytes: &[u8]) -> Result<Staged, FileError> {
+        check_output(path)?;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let staged = Staged {
+            path: path.to_path_buf(),
+            tmp: dir.join(format!(".{name}.{}.tmp", std::process::id())),
+            committed: false,
+        };
+        let result = (|| {
+            let mut f = std::fs::File::create(&staged.tmp)?;
+            f.write_all(bytes)?;
+            f.sync_all()
+        })();
+        result.map_err(|source| staged.io(source))?;
+        Ok(staged)
     }
-    Ok(())
+
+    fn io(&self, source: std::io::Error) -> FileError {
+        FileError::Io {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    /// Renames the temporary file over the target.
+    pub fn commit(mut self) -> Result<(), FileError> {
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| self.io(e))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.committed {
+            std::fs::remove_file(&self.tmp).ok();
+        }
+    }
 }
 
 #[cfg(test)]
@@ -201,6 +312,56 @@ mod tests {
             msg.contains("arm_time_s") && msg.contains("line 2"),
             "{msg}"
         );
+        assert!(msg.contains("expected a number"), "{msg}");
+        assert!(!msg.contains("f64"), "{msg}");
+        let p = write(
+            dir.path(),
+            "u.toml",
+            "[safety]\nmax_consecutive_overruns = 1.5\n",
+        );
+        let msg = load_config(Some(&p)).unwrap_err().to_string();
+        assert!(msg.contains("expected a whole number >= 0"), "{msg}");
+    }
+
+    #[test]
+    fn rust_type_names_become_words() {
+        assert_eq!(
+            plain_type_names("invalid type: string \"x\", expected f64 at line 1"),
+            "invalid type: string \"x\", expected a number at line 1"
+        );
+        assert_eq!(
+            plain_type_names("expected u32"),
+            "expected a whole number >= 0"
+        );
+        // Only whole type names right after "expected " change.
+        assert_eq!(
+            plain_type_names("expected f640, expected `f64`, f64"),
+            "expected f640, expected `f64`, f64"
+        );
+    }
+
+    #[test]
+    fn an_output_in_a_missing_folder_or_over_a_folder_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = check_output(&dir.path().join("no").join("x.csv")).unwrap_err();
+        assert!(matches!(e, FileError::NoFolder { .. }), "{e}");
+        let e = check_output(dir.path()).unwrap_err();
+        assert!(e.to_string().contains("it is a folder"), "{e}");
+        assert!(check_output(&dir.path().join("x.csv")).is_ok());
+        assert!(check_output(Path::new("x.csv")).is_ok());
+    }
+
+    #[test]
+    fn a_staged_file_appears_only_on_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.csv");
+        let staged = Staged::write(&p, b"a").unwrap();
+        assert!(!p.exists());
+        staged.commit().unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"a");
+        drop(Staged::write(&p, b"b").unwrap());
+        assert_eq!(std::fs::read(&p).unwrap(), b"a");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
     #[test]
@@ -213,8 +374,8 @@ mod tests {
         );
         let msg = load_config(Some(&p)).unwrap_err().to_string();
         assert!(msg.contains("bad.toml"), "{msg}");
-        assert!(msg.contains("mapping.theta_fst_deg"), "{msg}");
-        assert!(msg.contains("greater than"), "{msg}");
+        assert!(msg.contains("mapping.theta_fm_default_deg"), "{msg}");
+        assert!(msg.contains("below `mapping.theta_fst_deg` (40)"), "{msg}");
     }
 
     #[test]
@@ -250,6 +411,11 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.contains("missing-dir/rider.toml"), "{msg}");
+        assert!(
+            msg.contains(": cannot write: the folder ")
+                && msg.ends_with("missing-dir does not exist"),
+            "{msg}"
+        );
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 

@@ -58,6 +58,36 @@ pub enum FrameError {
         /// What went wrong.
         message: String,
     },
+    /// The file is empty: not even a header row.
+    #[error(
+        "{path}: the file is empty: expected a header row (t, fsr1..fsr{n_fsr}, bar_qw..bar_qz, base_qw..base_qz, button, estop, reset), then one frame per row"
+    )]
+    Empty {
+        /// The file.
+        path: PathBuf,
+        /// The number of FSR columns expected.
+        n_fsr: usize,
+    },
+    /// The header is there, but no frame follows it.
+    #[error("{path}: no frames after the header")]
+    NoFrames {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A row has more or fewer cells than the header has columns.
+    #[error("{path}: row {row} (line {line}) has {cells} cells, the header has {header}")]
+    Width {
+        /// The file.
+        path: PathBuf,
+        /// Data row, 1-based.
+        row: u64,
+        /// Line in the file, 1-based.
+        line: u64,
+        /// Cells in the row.
+        cells: usize,
+        /// Columns in the header.
+        header: usize,
+    },
     /// The header lacks a column, has an unknown or repeated one.
     #[error("{path}: header: {message}")]
     Header {
@@ -134,6 +164,9 @@ impl<R: std::io::Read> FrameReader<R> {
             })?
             .clone();
         let names: Vec<String> = header.iter().map(str::to_string).collect();
+        if names.iter().all(String::is_empty) {
+            return Err(FrameError::Empty { path, n_fsr });
+        }
         let mut expected: Vec<String> = vec!["t".into()];
         expected.extend((1..=n_fsr).map(|i| format!("fsr{i}")));
         for dev in ["bar", "base"] {
@@ -254,16 +287,12 @@ impl<R: std::io::Read> FrameReader<R> {
     fn parse(&mut self, rec: &StringRecord) -> Result<Frame, FrameError> {
         let line = rec.position().map_or(self.row + 1, |p| p.line());
         if rec.len() != self.names.len() {
-            return Err(FrameError::Cell {
+            return Err(FrameError::Width {
                 path: self.path.clone(),
                 row: self.row,
                 line,
-                column: self
-                    .names
-                    .get(rec.len().min(self.names.len().saturating_sub(1)))
-                    .cloned()
-                    .unwrap_or_default(),
-                message: format!("expected {} cells, found {}", self.names.len(), rec.len()),
+                cells: rec.len(),
+                header: self.names.len(),
             });
         }
         let c = self.cols.clone();
@@ -357,7 +386,26 @@ mod tests {
         let rows = read(",1.0,2.0,1,0,0,0,1,0,0,0,0,0,0\n");
         assert!(rows[0].as_ref().unwrap_err().to_string().contains("`t`"));
         let rows = read("0.0,1.0\n");
-        assert!(rows[0].as_ref().unwrap_err().to_string().contains("cells"));
+        assert_eq!(
+            rows[0].as_ref().unwrap_err().to_string(),
+            "f.csv: row 1 (line 2) has 2 cells, the header has 14"
+        );
+        let rows = read("0.0,1.0,2.0,1,0,0,0,1,0,0,0,0,0,0,9\n");
+        assert_eq!(
+            rows[0].as_ref().unwrap_err().to_string(),
+            "f.csv: row 1 (line 2) has 15 cells, the header has 14"
+        );
+    }
+
+    #[test]
+    fn an_empty_file_is_called_empty() {
+        for text in ["", "\n", "\n\n", "  \n"] {
+            let e = FrameReader::new(text.as_bytes(), Path::new("f.csv"), 2)
+                .err()
+                .unwrap();
+            assert!(matches!(e, FrameError::Empty { .. }), "{text:?}: {e}");
+            assert!(e.to_string().starts_with("f.csv: the file is empty"), "{e}");
+        }
     }
 
     #[test]

@@ -12,6 +12,6 @@ pub mod replay;
 pub mod templates;
 
 pub use files::{
-    FileError, LoadedConfig, load_config, load_profile, read_profile_file, save_profile,
-    write_atomically,
+    FileError, LoadedConfig, Staged, check_output, load_config, load_profile, plain_type_names,
+    read_profile_file, save_profile, stage_profile, write_atomically,
 };

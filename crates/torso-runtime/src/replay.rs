@@ -6,12 +6,13 @@
 
 use crate::files::{FileError, write_atomically};
 use crate::frames::{FrameError, FrameReader};
-use std::fmt::Write as _;
+use std::fmt::{self, Write as _};
 use std::path::Path;
 use torso_core::config::{ConfigError, Device};
 use torso_core::controller::{CalibrationEvent, Controller, Output};
 use torso_core::deg_from_rad;
 use torso_core::profile::ProfileFile;
+use torso_core::supervisor::{Rule, State};
 
 /// The header of the replay output.
 pub const OUTPUT_HEADER: &str = "t,state,v,w,v_raw,w_raw,theta_b_deg,delta,p,fault";
@@ -39,6 +40,37 @@ pub struct TimedEvent {
     pub event: CalibrationEvent,
 }
 
+/// A fault or e-stop that latched during the stream.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Latch {
+    /// Stream timestamp of the row where it latched (s).
+    pub t: f64,
+    /// That row (data rows counted from 1).
+    pub row: u64,
+    /// `fault` or `estop`.
+    pub state: State,
+    /// The rule that latched it.
+    pub rule: Option<Rule>,
+    /// When the device left the latched state (a reset), or `None` if it stayed to the end.
+    pub cleared_at: Option<f64>,
+}
+
+impl fmt::Display for Latch {
+    /// E.g. `t=0.1 (row 10): fault SAF-5 latched (implausible input: …) and stayed to the end`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "t={} (row {}): {}", self.t, self.row, self.state.name())?;
+        if let Some(rule) = self.rule {
+            write!(f, " {} latched ({})", rule.id(), rule.summary())?;
+        } else {
+            write!(f, " latched")?;
+        }
+        match self.cleared_at {
+            Some(t) => write!(f, " until a reset at t={t}"),
+            None => write!(f, " and stayed to the end"),
+        }
+    }
+}
+
 /// What a replay produced besides the output file.
 #[derive(Debug, Clone)]
 pub struct ReplaySummary {
@@ -46,6 +78,8 @@ pub struct ReplaySummary {
     pub rows: u64,
     /// Calibration events in order.
     pub events: Vec<TimedEvent>,
+    /// Faults and e-stops that latched, in order.
+    pub latches: Vec<Latch>,
     /// The profile in force at the end, if a calibration in the stream produced (part of) it.
     pub calibrated_profile: Option<ProfileFile>,
     /// The output text (CSV with [`OUTPUT_HEADER`]).
@@ -86,6 +120,8 @@ pub fn run(
     csv.push_str(OUTPUT_HEADER);
     csv.push('\n');
     let mut events = Vec::new();
+    let mut latches: Vec<Latch> = Vec::new();
+    let mut previous = State::Disarmed;
     let mut rows = 0;
     let mut calibrated = false;
     for frame in reader {
@@ -99,11 +135,33 @@ pub fn run(
                 event: e.clone(),
             });
         }
+        let latched = |s: State| matches!(s, State::Fault | State::Estop);
+        if latched(o.state) && o.state != previous {
+            latches.push(Latch {
+                t: f.t,
+                row: rows,
+                state: o.state,
+                rule: o.rule,
+                cleared_at: None,
+            });
+        } else if !latched(o.state) && latched(previous) {
+            for l in latches.iter_mut().filter(|l| l.cleared_at.is_none()) {
+                l.cleared_at = Some(f.t);
+            }
+        }
+        previous = o.state;
         write_row(&mut csv, f.t, &o);
+    }
+    if rows == 0 {
+        return Err(FrameError::NoFrames {
+            path: input.to_path_buf(),
+        }
+        .into());
     }
     Ok(ReplaySummary {
         rows,
         events,
+        latches,
         calibrated_profile: if calibrated { c.profile() } else { None },
         csv,
     })

@@ -7,7 +7,7 @@ use clap::Args;
 use std::path::PathBuf;
 use torso_core::controller::CalibrationEvent;
 use torso_runtime::replay::{ReplayError, run};
-use torso_runtime::{load_config, read_profile_file, save_profile, write_atomically};
+use torso_runtime::{Staged, check_output, load_config, read_profile_file, stage_profile};
 
 /// Arguments of `torso replay`.
 #[derive(Args)]
@@ -34,29 +34,52 @@ pub struct ReplayArgs {
 pub fn run_replay(a: ReplayArgs) -> Result<()> {
     let cfg = load_config(a.config.as_deref())?;
     let profile = a.profile.as_deref().map(read_profile_file).transpose()?;
+    // Check every output before replaying (and so before writing any).
+    check_output(&a.output)?;
+    if let Some(path) = &a.save_profile {
+        check_output(path)?;
+        if path == &a.output {
+            bail!(
+                "--output and --save-profile are both {}: give them different files",
+                path.display()
+            );
+        }
+    }
     // The controller validates the profile; name the file when it does not fit the device.
     let summary =
         run(&cfg.device, profile.as_ref(), &a.input).map_err(|e| match (e, &a.profile) {
             (ReplayError::Profile(c), Some(path)) => anyhow!("{}: {c}", path.display()),
             (e, _) => e.into(),
         })?;
-    for e in &summary.events {
-        match &e.event {
-            CalibrationEvent::Started(k) => {
-                eprintln!("t={}: {} calibration started", e.t, k.name())
-            }
-            CalibrationEvent::Accepted(k) => {
-                eprintln!("t={}: {} calibration accepted", e.t, k.name())
-            }
-            CalibrationEvent::Rejected(k, why) => {
-                eprintln!("t={}: {} calibration rejected: {why}", e.t, k.name())
-            }
-        }
+    // Calibration events and latched faults, in stream order.
+    let mut notes: Vec<(f64, String)> = summary
+        .events
+        .iter()
+        .map(|e| {
+            let text = match &e.event {
+                CalibrationEvent::Started(k) => format!("{} calibration started", k.name()),
+                CalibrationEvent::Accepted(k) => format!("{} calibration accepted", k.name()),
+                CalibrationEvent::Rejected(k, why) => {
+                    format!("{} calibration rejected: {why}", k.name())
+                }
+            };
+            (e.t, format!("t={}: {text}", e.t))
+        })
+        .chain(summary.latches.iter().map(|l| (l.t, l.to_string())))
+        .collect();
+    notes.sort_by(|x, y| x.0.total_cmp(&y.0));
+    for (_, note) in &notes {
+        eprintln!("{note}");
     }
-    // Check everything before writing anything.
     let to_save = match &a.save_profile {
         Some(path) => match &summary.calibrated_profile {
-            Some(p) => Some((path, p.clone())),
+            Some(p) => {
+                let mut p = p.clone();
+                let now =
+                    humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
+                p.calibration.created = heapless::String::try_from(now.as_str()).ok();
+                Some((path, p))
+            }
             None => bail!(
                 "--save-profile {}: no calibration in {} produced a complete profile (see the events above); nothing written",
                 path.display(),
@@ -65,12 +88,25 @@ pub fn run_replay(a: ReplayArgs) -> Result<()> {
         },
         None => None,
     };
-    write_atomically(&a.output, summary.csv.as_bytes())?;
-    eprintln!("replayed {} rows into {}", summary.rows, a.output.display());
-    if let Some((path, mut p)) = to_save {
-        let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
-        p.calibration.created = heapless::String::try_from(now.as_str()).ok();
-        save_profile(path, &p)?;
+    // Write every output to a temporary file first; put them in place only when all are written.
+    let output = Staged::write(&a.output, summary.csv.as_bytes())?;
+    let saved = to_save
+        .map(|(path, p)| stage_profile(path, &p).map(|s| (path, s)))
+        .transpose()?;
+    output.commit()?;
+    let faults = summary.latches.len();
+    eprintln!(
+        "replayed {} rows into {}{}",
+        summary.rows,
+        a.output.display(),
+        match faults {
+            0 => String::new(),
+            1 => " (1 fault or e-stop latched, see above)".into(),
+            n => format!(" ({n} faults or e-stops latched, see above)"),
+        }
+    );
+    if let Some((path, staged)) = saved {
+        staged.commit()?;
         eprintln!("saved profile {}", path.display());
     }
     Ok(())
