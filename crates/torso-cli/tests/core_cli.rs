@@ -110,11 +110,13 @@ fn map_malformed_line_names_the_line_and_fails() {
                  {\"theta_b_deg\": \"x\", \"lambda_us\": [0, 0, 0, 0, 0]}\n";
     let out = torso(&["map"], input);
     assert!(!out.status.success());
+    let err = text(&out.stderr);
     assert!(
-        text(&out.stderr).contains("line 2"),
-        "{}",
-        text(&out.stderr)
+        err.contains("stdin line 2, column 19: invalid type: string \"x\", expected a number"),
+        "{err}"
     );
+    // The line inside the one-line JSON text means nothing and is not given.
+    assert!(!err.contains("line 1"), "{err}");
     // The good first line was still answered.
     assert_eq!(text(&out.stdout).lines().count(), 1);
 

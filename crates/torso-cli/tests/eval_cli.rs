@@ -353,6 +353,71 @@ fn study_report_on_the_example_data() {
 }
 
 #[test]
+fn study_removes_its_own_stale_figures_and_nothing_else() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("report");
+    let o = out.to_str().unwrap();
+    let both = write(
+        d.path(),
+        "both.csv",
+        "participant,interface,task,metric,value\n\
+         P1,torso,path,CT,120\nP1,joystick,path,CT,115\nP2,torso,path,CT,118\nP2,joystick,path,CT,110\n\
+         P1,torso,transfer,CT,90\nP1,joystick,transfer,CT,80\nP2,torso,transfer,CT,91\nP2,joystick,transfer,CT,85\n",
+    );
+    let list = |dir: &Path| {
+        let mut f: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        f.sort();
+        f
+    };
+    let run = torso(&["eval", "study", "--metrics", &both, "--out", o]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    std::fs::write(out.join("mine.svg"), "a figure of the user's").unwrap();
+    // The transfer task is gone and the figures become PNG: the old SVGs go, the user's stays.
+    let path_only = write(
+        d.path(),
+        "path.csv",
+        "participant,interface,task,metric,value\n\
+         P1,torso,path,CT,120\nP1,joystick,path,CT,115\nP2,torso,path,CT,118\nP2,joystick,path,CT,110\n",
+    );
+    let run = torso(&[
+        "eval",
+        "study",
+        "--metrics",
+        &path_only,
+        "--out",
+        o,
+        "--figures",
+        "png",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(
+        list(&out),
+        vec!["mine.svg", "path.png", "report.md", "summary.json"]
+    );
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains(
+            "removed figures of an earlier run that this one does not draw: path.svg, transfer.svg"
+        ),
+        "{err}"
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["figures"], serde_json::json!(["path.png"]));
+}
+
+#[test]
 fn study_with_bad_input_writes_nothing() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("report");

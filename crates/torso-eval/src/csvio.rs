@@ -211,40 +211,65 @@ impl Table {
         }
     }
 
-    /// The columns `q1`, `q2`, ... in the header: their indices in question order. Errors when
-    /// there are none or the numbering has a gap.
+    /// The columns `q1`, `q2`, ... in the header (`Q1`, `Q2`, ... too: the letter's case does
+    /// not matter): their indices in question order. Errors when there are none, when the
+    /// numbering has a gap, or when a question appears twice (`q2` and `Q2`).
     pub fn question_columns(&self) -> Result<Vec<usize>, EvalError> {
         let mut found: Vec<(usize, usize)> = self
             .headers
             .iter()
             .enumerate()
-            .filter_map(|(i, h)| {
-                h.strip_prefix('q')
-                    .and_then(|k| k.parse::<usize>().ok())
-                    .map(|k| (k, i))
-            })
+            .filter_map(|(i, h)| question_number(h).map(|k| (k, i)))
             .collect();
         found.sort();
+        if let Some(w) = found.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(self.twice(w[0].1, w[1].1));
+        }
         if found.is_empty() {
-            return Err(self
-                .column("q1")
-                .err()
-                .unwrap_or_else(|| self.file_error("no q1")));
+            return Err(self.missing_question(1));
         }
         for (expected, (k, _)) in (1..).zip(&found) {
             if *k != expected {
-                return Err(self
-                    .column(&format!("q{expected}"))
-                    .err()
-                    .unwrap_or_else(|| {
-                        self.file_error(format!(
-                            "question columns must be q1, q2, ...: found q{k} twice"
-                        ))
-                    }));
+                return Err(self.missing_question(expected));
             }
         }
         Ok(found.into_iter().map(|(_, i)| i).collect())
     }
+
+    /// The column of question `k`: `qk` or `Qk`.
+    pub fn question_column(&self, k: usize) -> Result<usize, EvalError> {
+        let cols: Vec<usize> = (0..self.headers.len())
+            .filter(|&i| question_number(&self.headers[i]) == Some(k))
+            .collect();
+        match cols[..] {
+            [i] => Ok(i),
+            [i, j, ..] => Err(self.twice(i, j)),
+            [] => Err(self.missing_question(k)),
+        }
+    }
+
+    fn twice(&self, i: usize, j: usize) -> EvalError {
+        self.file_error(format!(
+            "columns `{}` and `{}` are the same question (the letter's case does not matter): keep one",
+            self.headers[i], self.headers[j]
+        ))
+    }
+
+    fn missing_question(&self, k: usize) -> EvalError {
+        let name = format!("q{k}");
+        self.column(&name)
+            .err()
+            .unwrap_or_else(|| self.file_error(format!("no column `{name}`")))
+    }
+}
+
+/// The number of a question column `q7` or `Q7`, if `header` is one.
+fn question_number(header: &str) -> Option<usize> {
+    let digits = header.strip_prefix(['q', 'Q'])?;
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
 }
 
 #[cfg(test)]
@@ -297,5 +322,22 @@ mod tests {
         assert!(e.contains("`q2`"), "{e}");
         let t = table("q2,participant,q1\n1,P,2\n").unwrap();
         assert_eq!(t.question_columns().unwrap(), vec![2, 0]);
+    }
+
+    #[test]
+    fn question_columns_ignore_the_letters_case_but_not_duplicates() {
+        let t = table("participant,q1,Q2\nP1,1,2\n").unwrap();
+        assert_eq!(t.question_columns().unwrap(), vec![1, 2]);
+        assert_eq!(t.question_column(2).unwrap(), 2);
+        let t = table("participant,q1,q2,Q2\nP1,1,2,3\n").unwrap();
+        let e = t.question_columns().unwrap_err().to_string();
+        assert!(
+            e.contains("columns `q2` and `Q2` are the same question"),
+            "{e}"
+        );
+        assert!(t.question_column(2).is_err());
+        // Not questions: no number, or more than digits after the letter.
+        let t = table("participant,q1,q,q2b,quality\nP1,1,2,3,4\n").unwrap();
+        assert_eq!(t.question_columns().unwrap(), vec![1]);
     }
 }

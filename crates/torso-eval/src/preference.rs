@@ -5,8 +5,9 @@
 //! (uncomfortable) and 5 (demanding): there a point means the participant agreed *more* with
 //! the negative statement. Readers of the report must flip those two themselves.
 //!
-//! File: columns `participant,interface,q1..qK` (answers 1..5, any number of questions), an
-//! optional `task` column; one row per participant, interface (and task). Each participant
+//! File: columns `participant,interface,q1..qK` (answers 1..5, any number of questions; `Q1`,
+//! `Q2`, ... count too: the letter's case does not matter, a question given twice is an error),
+//! an optional `task` column; one row per participant, interface (and task). Each participant
 //! must answer for exactly the two interfaces of their task.
 
 use crate::csvio::Table;

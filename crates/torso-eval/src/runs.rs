@@ -6,7 +6,8 @@
 //! `metrics` (space-separated subset of `CT A_e A_e_max A_a_paper A_a_mean`; empty = all that
 //! the recorded files give). One row per run. A track needs a reference. The paper takes `CT`
 //! from the fast run and `A_e`, `A_a` from the slow run: give both runs the same task and split
-//! the metrics between them.
+//! the metrics between them. A recorded file that is missing or malformed is reported under the
+//! runs file's row and column that name it.
 
 use crate::csvio::Table;
 use crate::error::EvalError;
@@ -63,9 +64,11 @@ pub fn evaluate(runs: &Path) -> Result<Vec<MetricRow>, EvalError> {
         let mut values: Vec<(&str, f64)> = Vec::new();
         match (cell(rc), cell(tc)) {
             (Some(rf), Some(tf)) => {
-                let reference = path::load_reference(&base.join(rf))?;
+                let reference = path::load_reference(&base.join(rf))
+                    .map_err(|e| t.error(r, "reference", e.to_string()))?;
                 let track_file = base.join(tf);
-                let track = path::load_track(&track_file)?;
+                let track = path::load_track(&track_file)
+                    .map_err(|e| t.error(r, "track", e.to_string()))?;
                 let window = Window {
                     start: number(sc)?,
                     end: number(ec)?,
@@ -83,7 +86,8 @@ pub fn evaluate(runs: &Path) -> Result<Vec<MetricRow>, EvalError> {
         }
         if let Some(of) = cell(oc) {
             let odom_file = base.join(of);
-            let s = accel::load_odometry(&odom_file)?;
+            let s = accel::load_odometry(&odom_file)
+                .map_err(|e| t.error(r, "odometry", e.to_string()))?;
             let m = accel::evaluate(&s)
                 .map_err(|e| t.error(r, "odometry", format!("{}: {e}", odom_file.display())))?;
             values.push(("A_a_paper", m.a_a_paper));
@@ -151,5 +155,35 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("column `metrics`: unknown metric `A_x`"), "{e}");
+    }
+
+    #[test]
+    fn a_missing_recording_names_the_runs_row() {
+        let d = tempfile::tempdir().unwrap();
+        let w = |n: &str, s: &str| std::fs::write(d.path().join(n), s).unwrap();
+        w("ref.csv", "x,y\n0,0\n10,0\n");
+        w("odom.csv", "t,v,w\n0,0,0\n2,1,0.5\n");
+        w(
+            "runs.csv",
+            "participant,interface,task,reference,track,odometry\n\
+             P1,torso,path,ref.csv,,odom.csv\n\
+             P1,joystick,path,ref.csv,gone.csv,\n",
+        );
+        let runs = d.path().join("runs.csv");
+        let e = evaluate(&runs).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!(
+                "{}: row 2 (line 3), column `track`: ",
+                runs.display()
+            )),
+            "{e}"
+        );
+        assert!(e.contains("gone.csv"), "{e}");
+        w(
+            "runs.csv",
+            "participant,interface,task,odometry\nP1,torso,path,nope.csv\n",
+        );
+        let e = evaluate(&runs).unwrap_err().to_string();
+        assert!(e.contains("row 1 (line 2), column `odometry`: "), "{e}");
     }
 }

@@ -46,14 +46,14 @@ pub struct SusSummary {
     pub sd: Option<f64>,
 }
 
-/// Reads and scores a SUS file: columns `participant,q1..q10` (answers 1..5), optional
-/// `interface` and `task`; one questionnaire per row.
+/// Reads and scores a SUS file: columns `participant,q1..q10` (answers 1..5; `Q1`.. too),
+/// optional `interface` and `task`; one questionnaire per row.
 pub fn load(path: &Path) -> Result<Vec<SusRow>, EvalError> {
     let t = Table::read(path)?;
     let p = t.column("participant")?;
     let mut q = [0usize; 10];
     for (k, c) in q.iter_mut().enumerate() {
-        *c = t.column(&format!("q{}", k + 1))?;
+        *c = t.question_column(k + 1)?;
     }
     let iface = t
         .has("interface")

@@ -37,8 +37,16 @@ pub enum PlotError {
         /// plotters' message.
         message: String,
     },
+    /// The output's folder does not exist.
+    #[error("{path}: cannot write: the folder {folder} does not exist")]
+    NoFolder {
+        /// The output path.
+        path: PathBuf,
+        /// Its folder.
+        folder: PathBuf,
+    },
     /// Writing or renaming the file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: cannot write: {source}")]
     Io {
         /// The output path.
         path: PathBuf,
@@ -88,7 +96,28 @@ pub fn save<F: Figure>(fig: &F, path: &Path) -> Result<(), PlotError> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("svg" | "png")) {
+        return Err(PlotError::Extension {
+            path: path.to_path_buf(),
+        });
+    }
     let tmp = tmp_path(path);
+    // Open the file here, so a missing folder or a permission problem is reported in words
+    // rather than as the backend's wrapped I/O error.
+    if let Err(source) = std::fs::File::create(&tmp) {
+        return Err(match path.parent() {
+            Some(folder) if !folder.as_os_str().is_empty() && !folder.is_dir() => {
+                PlotError::NoFolder {
+                    path: path.to_path_buf(),
+                    folder: folder.to_path_buf(),
+                }
+            }
+            _ => PlotError::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+        });
+    }
     let (w, h) = fig.size();
     let result = match ext.as_deref() {
         Some("svg") => {
@@ -99,11 +128,9 @@ pub fn save<F: Figure>(fig: &F, path: &Path) -> Result<(), PlotError> {
             let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
             render(fig, &root, path)
         }
-        _ => {
-            return Err(PlotError::Extension {
-                path: path.to_path_buf(),
-            });
-        }
+        _ => Err(PlotError::Extension {
+            path: path.to_path_buf(),
+        }),
     };
     if let Err(e) = result {
         std::fs::remove_file(&tmp).ok();
@@ -291,6 +318,19 @@ mod tests {
         assert_eq!(padded_range([1.0, 3.0, f64::NAN].into_iter()), (0.9, 3.1));
         assert_eq!(padded_range([2.0].into_iter()), (1.5, 2.5));
         assert_eq!(padded_range(std::iter::empty()), (0.0, 1.0));
+    }
+
+    #[test]
+    fn a_missing_folder_is_named_in_words() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("no-such-dir").join("a.png");
+        let e = save(&Line, &p).unwrap_err().to_string();
+        assert!(
+            e.contains("a.png: cannot write: the folder ")
+                && e.ends_with("no-such-dir does not exist"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 
     #[test]

@@ -81,6 +81,7 @@ pub struct StudyArgs {
     #[arg(long, value_name = "PREF.csv")]
     preference: Option<PathBuf>,
     /// Output directory (created if missing): report.md, summary.json, one figure per task.
+    /// Figures an earlier run listed in summary.json and this run does not draw are removed.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Figure format: svg (default) or png.
@@ -239,7 +240,20 @@ fn run_study(a: StudyArgs) -> Result<()> {
         .iter()
         .map(|t| figure::StudyFigure::new(t, &s))
         .collect();
+    let pref_figure = preference.as_ref().map(|_| {
+        let mut name = format!("preference.{}", a.figures);
+        while used_names.contains(&name) {
+            name = format!("_{name}");
+        }
+        name
+    });
+    let written: Vec<&str> = figures
+        .iter()
+        .map(|(_, n)| n.as_str())
+        .chain(pref_figure.as_deref())
+        .collect();
     let summary = serde_json::json!({
+        "figures": written,
         "settings": a.test.describe(),
         "comparisons": s.comparisons.iter().map(|c| serde_json::json!({
             "task": c.task,
@@ -252,13 +266,6 @@ fn run_study(a: StudyArgs) -> Result<()> {
         })).collect::<Vec<_>>(),
         "preference": preference,
     });
-    let pref_figure = preference.as_ref().map(|_| {
-        let mut name = format!("preference.{}", a.figures);
-        while used_names.contains(&name) {
-            name = format!("_{name}");
-        }
-        name
-    });
     let report = torso_eval::report::markdown(
         &s,
         preference.as_deref(),
@@ -269,6 +276,8 @@ fn run_study(a: StudyArgs) -> Result<()> {
 
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create", a.out.display()))?;
+    // The figures an earlier run wrote here, to remove those this run does not write again.
+    let earlier = earlier_figures(&a.out.join("summary.json"));
     for (fig, (_, name)) in figs.iter().zip(&figures) {
         torso_plot::save(fig, &a.out.join(name))?;
     }
@@ -280,6 +289,15 @@ fn run_study(a: StudyArgs) -> Result<()> {
         format!("{}\n", serde_json::to_string_pretty(&summary)?).as_bytes(),
     )?;
     write_atomic(&a.out.join("report.md"), report.as_bytes())?;
+    let mut removed = Vec::new();
+    for name in earlier.iter().filter(|n| !written.contains(&n.as_str())) {
+        let p = a.out.join(name);
+        if p.is_file() {
+            std::fs::remove_file(&p)
+                .with_context(|| format!("{}: cannot remove the stale figure", p.display()))?;
+            removed.push(name.as_str());
+        }
+    }
     match a.format {
         Format::Json => println!("{}", serde_json::to_string(&summary)?),
         Format::Table => {
@@ -305,12 +323,38 @@ fn run_study(a: StudyArgs) -> Result<()> {
     eprintln!(
         "wrote {} (report.md, summary.json, {})",
         a.out.display(),
-        figures
-            .iter()
-            .map(|(_, n)| n.as_str())
-            .chain(pref_figure.as_deref())
-            .collect::<Vec<_>>()
-            .join(", ")
+        written.join(", ")
     );
+    if !removed.is_empty() {
+        eprintln!(
+            "removed figures of an earlier run that this one does not draw: {}",
+            removed.join(", ")
+        );
+    }
     Ok(())
+}
+
+/// The figure files listed under `figures` in an earlier `summary.json`: only plain `.svg` and
+/// `.png` file names (no folders), so nothing else in the directory is ever touched. An absent
+/// or unreadable summary lists none.
+fn earlier_figures(summary: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(summary) else {
+        return Vec::new();
+    };
+    let Ok(json) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return Vec::new();
+    };
+    json["figures"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(serde_json::Value::as_str)
+        .filter(|name| {
+            let p = Path::new(name);
+            p.file_name().and_then(|n| n.to_str()) == Some(*name)
+                && !name.starts_with('.')
+                && matches!(p.extension().and_then(|e| e.to_str()), Some("svg" | "png"))
+        })
+        .map(str::to_string)
+        .collect()
 }

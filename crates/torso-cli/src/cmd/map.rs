@@ -2,7 +2,7 @@
 //! on stdin to JSON lines on stdout, for checking the maths against other implementations.
 
 use crate::inputs::DeviceArgs;
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use serde::{Deserialize, Serialize};
 use std::io::{BufRead, BufWriter, Write};
@@ -35,6 +35,14 @@ struct Output {
     contact: bool,
 }
 
+/// serde_json's message without its " at line L column C" suffix (each input is one line, so
+/// its line number means nothing; the caller gives the column), with Rust type names in words.
+fn json_message(e: &serde_json::Error) -> String {
+    let full = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    torso_runtime::plain_type_names(full.strip_suffix(&suffix).unwrap_or(&full))
+}
+
 /// Runs `torso map`.
 pub fn run(args: MapArgs) -> Result<()> {
     let (_, mapping) = args.device.load()?;
@@ -47,9 +55,14 @@ pub fn run(args: MapArgs) -> Result<()> {
         if line.trim().is_empty() {
             continue;
         }
-        let input: Input = serde_json::from_str(&line).with_context(|| {
-            format!(
-                "stdin line {lineno}: expected {{\"theta_b_deg\": number, \"lambda_us\": [{n} numbers]}}"
+        let input: Input = serde_json::from_str(&line).map_err(|e| {
+            anyhow!(
+                "stdin line {lineno}{}: {} (expected {{\"theta_b_deg\": number, \"lambda_us\": [{n} numbers]}})",
+                match e.column() {
+                    0 => String::new(),
+                    c => format!(", column {c}"),
+                },
+                json_message(&e)
             )
         })?;
         if input.lambda_us.len() != n {

@@ -115,7 +115,13 @@ fn load_world(path: Option<&Path>) -> Result<World> {
     };
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read the world file", path.display()))?;
-    World::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    World::from_toml(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: {}",
+            path.display(),
+            torso_runtime::plain_type_names(&e)
+        )
+    })
 }
 
 /// The sessions to run, in output order.
