@@ -37,13 +37,11 @@ impl Table {
             .trim(csv::Trim::All)
             .comment(Some(b'#'))
             .has_headers(true)
+            .flexible(true)
             .from_reader(bytes);
         let csv_err = |e: csv::Error| {
             let line = e.position().map(|p| p.line());
             let message = match e.kind() {
-                csv::ErrorKind::UnequalLengths {
-                    expected_len, len, ..
-                } => format!("expected {expected_len} fields like the header, found {len}"),
                 csv::ErrorKind::Utf8 { .. } => "invalid UTF-8".to_string(),
                 _ => e.to_string(),
             };
@@ -69,14 +67,27 @@ impl Table {
             return Err(EvalError::input(
                 file,
                 Location::default(),
-                "empty file: expected a header row naming the columns",
+                "the file is empty: expected a header row naming the columns",
             ));
         }
         let mut rows = Vec::new();
         let mut lines = Vec::new();
         for record in reader.records() {
             let record = record.map_err(csv_err)?;
-            lines.push(record.position().map_or(0, |p| p.line()));
+            let line = record.position().map_or(0, |p| p.line());
+            if record.len() != headers.len() {
+                return Err(EvalError::input(
+                    file,
+                    Location::default(),
+                    format!(
+                        "row {} (line {line}) has {}, the header has {}",
+                        rows.len() + 1,
+                        cells(record.len()),
+                        headers.len()
+                    ),
+                ));
+            }
+            lines.push(line);
             rows.push(record.iter().map(str::to_string).collect());
         }
         Ok(Table {
@@ -263,6 +274,15 @@ impl Table {
     }
 }
 
+/// `n` cells, in words: "1 cell", "3 cells".
+fn cells(n: usize) -> String {
+    if n == 1 {
+        "1 cell".into()
+    } else {
+        format!("{n} cells")
+    }
+}
+
 /// The number of a question column `q7` or `Q7`, if `header` is one.
 fn question_number(header: &str) -> Option<usize> {
     let digits = header.strip_prefix(['q', 'Q'])?;
@@ -301,12 +321,19 @@ mod tests {
     #[test]
     fn ragged_row_and_nan_are_errors() {
         let e = table("a,b\n1,2\n3\n").unwrap_err().to_string();
-        assert!(
-            e.contains("line 3") && e.contains("expected 2 fields"),
-            "{e}"
-        );
+        assert_eq!(e, "in.csv: row 2 (line 3) has 1 cell, the header has 2");
+        let e = table("a,b\n# c\n1,2,3\n").unwrap_err().to_string();
+        assert_eq!(e, "in.csv: row 1 (line 3) has 3 cells, the header has 2");
         let t = table("a\nNaN\n").unwrap();
         assert!(t.numbers("a").is_err());
+    }
+
+    #[test]
+    fn an_empty_file_is_called_empty() {
+        for text in ["", "\n", "\u{feff}", "# only a comment\n"] {
+            let e = table(text).unwrap_err().to_string();
+            assert!(e.starts_with("in.csv: the file is empty"), "{text:?}: {e}");
+        }
     }
 
     #[test]

@@ -75,7 +75,7 @@ pub enum FrameError {
         path: PathBuf,
     },
     /// A row has more or fewer cells than the header has columns.
-    #[error("{path}: row {row} (line {line}) has {cells} cells, the header has {header}")]
+    #[error("{path}: row {row} (line {line}) has {}, the header has {header}", cell_count(*.cells))]
     Width {
         /// The file.
         path: PathBuf,
@@ -110,6 +110,15 @@ pub enum FrameError {
         /// What was expected and found.
         message: String,
     },
+}
+
+/// `n` cells, in words: "1 cell", "3 cells".
+fn cell_count(n: usize) -> String {
+    if n == 1 {
+        "1 cell".into()
+    } else {
+        format!("{n} cells")
+    }
 }
 
 const QUAT: [&str; 4] = ["qw", "qx", "qy", "qz"];

@@ -61,6 +61,15 @@ pub fn parse_measurements(
         message: e.to_string(),
     };
     let headers = rdr.headers().map_err(io_err)?.clone();
+    if headers.iter().all(str::is_empty) {
+        return Err(SimError::Data {
+            path: path.to_path_buf(),
+            message: format!(
+                "the file is empty: expected a header row ({}), then one reading per row",
+                COLUMNS.join(",")
+            ),
+        });
+    }
     let mut index = [0usize; 3];
     for (k, name) in COLUMNS.iter().enumerate() {
         index[k] = headers
@@ -80,6 +89,17 @@ pub fn parse_measurements(
         let row = i as u64 + 1;
         let rec = rec.map_err(io_err)?;
         let line = rec.position().map_or(0, |p| p.line());
+        if rec.len() != headers.len() {
+            return Err(SimError::Data {
+                path: path.to_path_buf(),
+                message: format!(
+                    "row {row} (line {line}) has {} cell{}, the header has {}",
+                    rec.len(),
+                    if rec.len() == 1 { "" } else { "s" },
+                    headers.len()
+                ),
+            });
+        }
         let err = |column: &str, message: String| SimError::Csv {
             path: PathBuf::from(path),
             row,
@@ -429,7 +449,14 @@ mod tests {
         let e = parse("angle_deg,force_n,phase\n1,2\n")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("row 1") && e.contains("`phase`"), "{e}");
+        assert!(
+            e.ends_with("gauge.csv: row 1 (line 2) has 2 cells, the header has 3"),
+            "{e}"
+        );
+        for empty in ["", "\n"] {
+            let e = parse(empty).unwrap_err().to_string();
+            assert!(e.contains("gauge.csv: the file is empty"), "{e}");
+        }
 
         let e = parse("angle_deg,force,phase\n").unwrap_err().to_string();
         assert!(e.contains("missing column `force_n`"), "{e}");

@@ -73,7 +73,8 @@ pub fn run(args: MapArgs) -> Result<()> {
         }
         if let Some(k) = input.lambda_us.iter().position(|l| *l < 0.0) {
             bail!(
-                "stdin line {lineno}: `lambda_us[{k}]` is {}, expected an offset-corrected conductance >= 0",
+                "stdin line {lineno}: lambda_us[{k}] (FSR {}) = {}: expected an offset-corrected conductance >= 0",
+                k + 1,
                 input.lambda_us[k]
             );
         }

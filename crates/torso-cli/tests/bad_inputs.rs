@@ -1,0 +1,532 @@
+//! Every bad-input case the commands handle, as one table: the command line, the files it reads
+//! (and stdin), and a fragment its error message must contain. Each case runs the real binary
+//! in a fresh folder and checks the exit code (non-zero for an error), the message, and that no
+//! file other than the inputs was written. The README's "Errors" section lists the same
+//! fragments; a test checks that it lists every one.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use torso_runtime::templates::EXAMPLE_PROFILE_TOML;
+
+/// One row of the table.
+struct Case {
+    /// The arguments after `torso`, run in the case's folder.
+    args: &'static [&'static str],
+    /// Files written into the folder first: (relative path, contents).
+    files: Vec<(&'static str, String)>,
+    /// Text on stdin.
+    stdin: &'static str,
+    /// The fragment stderr must contain.
+    says: &'static str,
+    /// `false` for the one input that is valid but worth a word (exit 0, outputs written).
+    error: bool,
+}
+
+fn case(args: &'static [&'static str], files: &[(&'static str, &str)], says: &'static str) -> Case {
+    Case {
+        args,
+        files: files.iter().map(|(n, t)| (*n, t.to_string())).collect(),
+        stdin: "",
+        says,
+        error: true,
+    }
+}
+
+impl Case {
+    fn stdin(mut self, text: &'static str) -> Self {
+        self.stdin = text;
+        self
+    }
+
+    fn exits_ok(mut self) -> Self {
+        self.error = false;
+        self
+    }
+}
+
+/// The example profile with one line replaced.
+fn profile(key: &str, line: &str) -> String {
+    EXAMPLE_PROFILE_TOML
+        .lines()
+        .map(|l| {
+            if l.starts_with(&format!("{key} =")) {
+                line.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+const HEADER: &str = "t,fsr1,fsr2,fsr3,fsr4,fsr5,bar_qw,bar_qx,bar_qy,bar_qz,base_qw,base_qx,base_qy,base_qz,button,estop,reset";
+
+/// A frame stream of `rows` rows at 100 Hz (the rider at rest, upright), with row `nan_row`
+/// (counted from 1) carrying a NaN bar quaternion when given.
+fn frames(rows: usize, nan_row: Option<usize>) -> String {
+    let mut s = format!("{HEADER}\n");
+    for k in 1..=rows {
+        let bar_w = if Some(k) == nan_row { "NaN" } else { "1" };
+        s.push_str(&format!(
+            "{:.2},0.05,0.05,0.05,0.05,0.05,{bar_w},0,0,0,1,0,0,0,0,0,0\n",
+            k as f64 * 0.01
+        ));
+    }
+    s
+}
+
+/// The example stream that calibrates a rider (so `--save-profile` has a profile to save).
+fn calibrating_stream() -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/streams/calibrate-then-drive.csv");
+    std::fs::read_to_string(p).expect("the example stream")
+}
+
+const METRICS_HEADER: &str = "participant,interface,task,metric,value";
+
+fn table() -> Vec<Case> {
+    let frames_ok = frames(3, None);
+    let short_row = format!("{}{}", frames(1, None), "0.02,0.05,0.05\n");
+    let long_row = format!(
+        "{}{}",
+        frames(1, None),
+        "0.02,0.05,0.05,0.05,0.05,0.05,1,0,0,0,1,0,0,0,0,0,0,7\n"
+    );
+    let bad_cell = format!(
+        "{}{}",
+        frames(1, None),
+        "0.02,0.05,0.05,x,0.05,0.05,1,0,0,0,1,0,0,0,0,0,0\n"
+    );
+    let no_reset = frames(2, None)
+        .replace(",reset\n", "\n")
+        .replace(",0,0,0\n", ",0,0\n");
+    let calibrating = calibrating_stream();
+    let sus_head = "participant,interface,task,q1,q2,q3,q4,q5,q6,q7,q8,q9,q10";
+    let pref_pair = "P1,torso,path,4,3,2\nP1,joystick,path,3,5,2\n";
+    vec![
+        // torso.toml
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[mapping]\ntheta_bt_deg = 3\n")],
+            "`mapping.theta_bt_deg`: expected a negative angle (θ_BT is a backward threshold and lies below 0), found 3",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[mapping]\ntheta_ft_deg = -1\n")],
+            "`mapping.theta_ft_deg`: expected a positive angle (θ_FT is a forward threshold and lies above 0), found -1",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[mapping]\ntheta_bst_deg = -10\n")],
+            "`mapping.theta_bst_deg`: expected an angle below `mapping.theta_bm_deg` (-12), found -10",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[mapping]\ntheta_fst_deg = 10\n")],
+            "`mapping.theta_fst_deg`: expected an angle above `mapping.theta_fm_default_deg` (25), found 10",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[mapping]\nv_max_mps = 5\n")],
+            "`mapping.v_max_mps`: expected a speed in (0, 4.2] m/s",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[mapping]\ntheta_bt_deg = \"x\"\n")],
+            "invalid type: string \"x\", expected a number",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[safety]\nmax_consecutive_overruns = 1.5\n")],
+            "invalid type: floating point `1.5`, expected a whole number >= 0",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[safty]\narm_time_s = 1.0\n")],
+            "unknown field `safty`, expected one of `fsr`",
+        ),
+        case(
+            &["config", "check", "none.toml"],
+            &[],
+            "none.toml: No such file or directory",
+        ),
+        // Rider profiles
+        case(
+            &["config", "check", "t.toml", "--profile", "r.toml"],
+            &[
+                ("t.toml", ""),
+                (
+                    "r.toml",
+                    &profile("delta_postures", "delta_postures = [-0.8, -0.4, 0.0, 0.02, 0.8]"),
+                ),
+            ],
+            "`calibration.delta_postures`: delta_postures[3] (TL) = 0.02 must exceed delta_postures[2] (BF) = 0 by at least 0.05",
+        ),
+        case(
+            &["config", "check", "t.toml", "--profile", "r.toml"],
+            &[
+                ("t.toml", ""),
+                (
+                    "r.toml",
+                    &profile("delta_postures", "delta_postures = [0.8, 0.4, 0.0, -0.4, -0.8]"),
+                ),
+            ],
+            "the sensor order is mirrored",
+        ),
+        case(
+            &["config", "check", "t.toml", "--profile", "r.toml"],
+            &[
+                ("t.toml", ""),
+                ("r.toml", &profile("beta", "beta = [-0.6, 0.2, -0.2, 0.6]")),
+            ],
+            "`calibration.beta`: beta[2] = -0.2 must be greater than beta[1] = 0.2",
+        ),
+        case(
+            &["config", "check", "t.toml", "--profile", "r.toml"],
+            &[
+                ("t.toml", ""),
+                ("r.toml", &profile("alpha", "alpha = [1, 1, 0, 1, 1]")),
+            ],
+            "`calibration.alpha`: alpha[2] (FSR 3) = 0: expected a finite weight > 0",
+        ),
+        case(
+            &["config", "check", "t.toml", "--profile", "r.toml"],
+            &[
+                ("t.toml", ""),
+                ("r.toml", &profile("alpha", "alpha = [1, 1]")),
+            ],
+            "`calibration.alpha`: expected one value per FSR (as many as fsr.locations), found 2 elements",
+        ),
+        case(
+            &["config", "check", "t.toml", "--profile", "r.toml"],
+            &[
+                ("t.toml", ""),
+                ("r.toml", &profile("k_fm", "k_fm = [0.6, 0.8, 1.0, 0.8, 3]")),
+            ],
+            "`calibration.k_fm`: k_fm[4] (SCC) = 3: expected a gain with",
+        ),
+        // torso map
+        case(&["map"], &[], "stdin line 2, column 19: invalid type: string \"x\", expected a number")
+            .stdin(concat!(
+                "{\"theta_b_deg\": 1, \"lambda_us\": [0, 0, 0, 0, 0]}\n",
+                "{\"theta_b_deg\": \"x\", \"lambda_us\": [0, 0, 0, 0, 0]}\n"
+            )),
+        case(&["map"], &[], "stdin line 1: `lambda_us` has 2 values, expected 5")
+            .stdin("{\"theta_b_deg\": 1, \"lambda_us\": [0, 0]}\n"),
+        case(
+            &["map"],
+            &[],
+            "stdin line 1: lambda_us[1] (FSR 2) = -1: expected an offset-corrected conductance >= 0",
+        )
+        .stdin("{\"theta_b_deg\": 1, \"lambda_us\": [0, -1, 0, 0, 0]}\n"),
+        // Figures
+        case(
+            &["plot", "velocity-space", "--out", "nodir/v.png"],
+            &[],
+            "nodir/v.png: cannot write: the folder nodir does not exist",
+        ),
+        case(
+            &["plot", "velocity-space", "--out", "v.pdf"],
+            &[],
+            "v.pdf: expected an output file ending in .svg or .png",
+        ),
+        // torso replay
+        case(
+            &["replay", "--input", "f.csv", "--output", "out.csv"],
+            &[("f.csv", "")],
+            "f.csv: the file is empty: expected a header row",
+        ),
+        case(
+            &["replay", "--input", "f.csv", "--output", "out.csv"],
+            &[("f.csv", &format!("{HEADER}\n"))],
+            "f.csv: no frames after the header",
+        ),
+        case(
+            &["replay", "--input", "f.csv", "--output", "out.csv"],
+            &[("f.csv", &short_row)],
+            "f.csv: row 2 (line 3) has 3 cells, the header has 17",
+        ),
+        case(
+            &["replay", "--input", "f.csv", "--output", "out.csv"],
+            &[("f.csv", &long_row)],
+            "f.csv: row 2 (line 3) has 18 cells, the header has 17",
+        ),
+        case(
+            &["replay", "--input", "f.csv", "--output", "out.csv"],
+            &[("f.csv", &bad_cell)],
+            "f.csv: row 2 (line 3), column `fsr3`: expected a number, found `x`",
+        ),
+        case(
+            &["replay", "--input", "f.csv", "--output", "out.csv"],
+            &[("f.csv", &no_reset)],
+            "f.csv: header: missing column `reset`",
+        ),
+        case(
+            &["replay", "--input", "f.csv", "--output", "out.csv"],
+            &[("f.csv", &frames(20, Some(10)))],
+            "t=0.1 (row 10): fault SAF-5 latched (implausible input",
+        )
+        .exits_ok(),
+        case(
+            &["replay", "--input", "f.csv", "--output", "nodir/out.csv"],
+            &[("f.csv", &frames_ok)],
+            "nodir/out.csv: cannot write: the folder nodir does not exist",
+        ),
+        case(
+            &[
+                "replay",
+                "--input",
+                "f.csv",
+                "--output",
+                "out.csv",
+                "--save-profile",
+                "nodir/r.toml",
+            ],
+            &[("f.csv", &calibrating)],
+            "nodir/r.toml: cannot write: the folder nodir does not exist",
+        ),
+        case(
+            &[
+                "replay",
+                "--input",
+                "f.csv",
+                "--output",
+                "out.csv",
+                "--save-profile",
+                "r.toml",
+            ],
+            &[("f.csv", &frames_ok)],
+            "--save-profile r.toml: no calibration in f.csv produced a complete profile",
+        ),
+        case(
+            &[
+                "replay",
+                "--input",
+                "f.csv",
+                "--output",
+                "x.csv",
+                "--save-profile",
+                "x.csv",
+            ],
+            &[("f.csv", &calibrating)],
+            "--output and --save-profile are both x.csv",
+        ),
+        case(
+            &[
+                "replay",
+                "--profile",
+                "r.toml",
+                "--input",
+                "f.csv",
+                "--output",
+                "out.csv",
+            ],
+            &[
+                ("f.csv", &frames_ok),
+                ("r.toml", &profile("alpha", "alpha = [1, 1]")),
+            ],
+            "r.toml: `calibration.alpha`: expected one value per FSR",
+        ),
+        // torso eval / stats
+        case(
+            &["eval", "path", "--reference", "ref.csv", "--track", "t.csv"],
+            &[("ref.csv", "x,y\n0,0\n10,0\n"), ("t.csv", "")],
+            "t.csv: the file is empty: expected a header row naming the columns",
+        ),
+        case(
+            &["eval", "path", "--reference", "ref.csv", "--track", "t.csv"],
+            &[
+                ("ref.csv", "x,y\n0,0\n10,0\n"),
+                ("t.csv", "t,x,y\n0,0,0\n1,1,zero\n"),
+            ],
+            "t.csv: row 2 (line 3), column `y`: expected a finite number, found `zero`",
+        ),
+        case(
+            &["eval", "path", "--reference", "ref.csv", "--track", "t.csv"],
+            &[("ref.csv", "x,y\n0,0\n10,0\n"), ("t.csv", "t,x,y\n0,0,0\n1,1\n")],
+            "t.csv: row 2 (line 3) has 2 cells, the header has 3",
+        ),
+        case(
+            &["eval", "accel", "--odometry", "o.csv"],
+            &[("o.csv", "t,v,w\n")],
+            "o.csv: odometry needs at least two samples, found 0",
+        ),
+        case(
+            &["eval", "runs", "--runs", "runs.csv", "--out", "metrics.csv"],
+            &[
+                ("ref.csv", "x,y\n0,0\n10,0\n"),
+                (
+                    "runs.csv",
+                    "participant,interface,task,reference,track\nP1,torso,path,ref.csv,gone.csv\n",
+                ),
+            ],
+            "runs.csv: row 1 (line 2), column `track`: gone.csv: No such file or directory",
+        ),
+        case(
+            &["eval", "runs", "--runs", "runs.csv"],
+            &[("runs.csv", "participant,interface,task\nP1,torso,path\n")],
+            "runs.csv: no `track` (with `reference`) or `odometry` column: nothing to evaluate",
+        ),
+        case(
+            &["eval", "study", "--metrics", "m.csv", "--out", "report"],
+            &[(
+                "m.csv",
+                &format!("{METRICS_HEADER}\nP1,torso,path,CT,120\nP1,joystick,path,CT,1x5\n"),
+            )],
+            "m.csv: row 2 (line 3), column `value`: expected a finite number, found `1x5`",
+        ),
+        case(
+            &["stats", "preference", "p.csv"],
+            &[(
+                "p.csv",
+                &format!("participant,interface,task,q1,Q2,q2\n{pref_pair}"),
+            )],
+            "p.csv: columns `Q2` and `q2` are the same question",
+        ),
+        case(
+            &["stats", "preference", "p.csv"],
+            &[(
+                "p.csv",
+                &format!("participant,interface,task,q1,q3,q4\n{pref_pair}"),
+            )],
+            "p.csv: column `q2`: missing from the header",
+        ),
+        case(
+            &["stats", "sus", "s.csv"],
+            &[(
+                "s.csv",
+                &format!("{sus_head}\nP1,torso,path,3,3,3,3,3,3,3,3,3,9\n"),
+            )],
+            "s.csv: row 1 (line 2), column `q10`: expected an answer 1 to 5 (a whole number), found `9`",
+        ),
+        case(
+            &["stats", "wilcoxon", "--x", "x.csv", "--y", "y.csv"],
+            &[("x.csv", "CT\n1\n2\n3\n"), ("y.csv", "CT\n1\n2\n")],
+            "x.csv and y.csv: 3 rows against 2 rows",
+        ),
+        // torso design, torso ride
+        case(
+            &[
+                "design",
+                "support",
+                "--measurements",
+                "g.csv",
+                "--body-mass-kg",
+                "70",
+            ],
+            &[("g.csv", "")],
+            "g.csv: the file is empty: expected a header row (angle_deg,force_n,phase)",
+        ),
+        case(
+            &[
+                "design",
+                "support",
+                "--measurements",
+                "g.csv",
+                "--body-mass-kg",
+                "70",
+            ],
+            &[("g.csv", "angle_deg,force_n,phase\n1,2,load\n3,4\n")],
+            "g.csv: row 2 (line 3) has 2 cells, the header has 3",
+        ),
+        case(
+            &["ride", "--world", "w.toml", "--out", "ride"],
+            &[("w.toml", "[vehicle]\nlag_s = \"slow\"\n")],
+            "invalid type: string \"slow\", expected a number",
+        ),
+    ]
+}
+
+/// Every file under `dir`, as paths relative to it.
+fn files_under(dir: &Path) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).expect("list the case folder") {
+            let p = e.expect("a folder entry").path();
+            if p.is_dir() {
+                todo.push(p.clone());
+            }
+            let rel = p.strip_prefix(dir).expect("under the folder");
+            out.insert(rel.to_string_lossy().into_owned());
+        }
+    }
+    out
+}
+
+/// Runs one case; returns what went wrong, if anything.
+fn run(c: &Case) -> Option<String> {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    for (name, text) in &c.files {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).expect("write an input file");
+    }
+    let before = files_under(dir.path());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_torso"))
+        .args(c.args)
+        .current_dir(dir.path())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run torso");
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().expect("stdin");
+        stdin.write_all(c.stdin.as_bytes()).expect("write stdin");
+    }
+    let out = child.wait_with_output().expect("wait for torso");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let after = files_under(dir.path());
+    let mut problems = Vec::new();
+    if out.status.success() == c.error {
+        problems.push(format!("exit status {:?}", out.status.code()));
+    }
+    if !stderr.contains(c.says) {
+        problems.push(format!("stderr lacks `{}`", c.says));
+    }
+    if c.error {
+        let new: Vec<&String> = after.difference(&before).collect();
+        if !new.is_empty() {
+            problems.push(format!("wrote {new:?}"));
+        }
+        if stderr.matches("error: ").count() != 1 {
+            problems.push("not exactly one `error: ` printed".into());
+        }
+    }
+    (!problems.is_empty()).then(|| {
+        format!(
+            "torso {}: {}\n  stderr: {stderr}",
+            c.args.join(" "),
+            problems.join("; ")
+        )
+    })
+}
+
+#[test]
+fn every_bad_input_gets_its_message_and_writes_nothing() {
+    let failures: Vec<String> = table().iter().filter_map(run).collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_readme_lists_every_case() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .expect("the README");
+    let section = readme
+        .split("\n## Errors")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("an `## Errors` section in the README");
+    let missing: Vec<&str> = table()
+        .iter()
+        .map(|c| c.says)
+        .filter(|says| !section.contains(says))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "not in the README's Errors section: {missing:#?}"
+    );
+}
