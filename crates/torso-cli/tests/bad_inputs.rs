@@ -364,6 +364,14 @@ fn table() -> Vec<Case> {
             "runs.csv: row 1 (line 2), column `track`: gone.csv: No such file or directory",
         ),
         case(
+            &["eval", "runs", "--runs", "runs.csv", "--out", "nodir/m.csv"],
+            &[
+                ("o.csv", "t,v,w\n0,0,0\n1,1,0\n"),
+                ("runs.csv", "participant,interface,task,odometry\nP1,torso,path,o.csv\n"),
+            ],
+            "nodir/m.csv: cannot write: the folder nodir does not exist",
+        ),
+        case(
             &["eval", "runs", "--runs", "runs.csv"],
             &[("runs.csv", "participant,interface,task\nP1,torso,path\n")],
             "runs.csv: no `track` (with `reference`) or `odometry` column: nothing to evaluate",

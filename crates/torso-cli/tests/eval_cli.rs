@@ -288,6 +288,28 @@ fn preference_counts_higher_and_ties() {
 }
 
 #[test]
+fn preference_and_sus_read_uppercase_question_columns() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "pref.csv",
+        "participant,interface,q1,Q2\nP1,torso,5,2\nP1,joystick,4,4\n",
+    );
+    let v = json(&["stats", "preference", &f, "--format", "json"]);
+    let questions = v["tasks"][0]["questions"].as_array().unwrap();
+    assert_eq!(questions.len(), 2, "Q2 is counted: {v}");
+    assert_eq!(questions[1]["question"], "q2");
+    assert_eq!(questions[1]["counts"][1]["count"], 1, "{v}");
+    let f = write(
+        d.path(),
+        "sus.csv",
+        "participant,Q1,Q2,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10\nP1,5,1,5,1,5,1,5,1,5,1\n",
+    );
+    let v = json(&["stats", "sus", &f, "--format", "json"]);
+    assert!(near(&v["scores"][0]["score"], 100.0), "{v}");
+}
+
+#[test]
 fn study_report_on_the_example_data() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("report");

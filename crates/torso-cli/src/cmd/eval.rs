@@ -148,6 +148,9 @@ fn run_accel(a: AccelArgs) -> Result<()> {
 }
 
 fn run_runs(a: RunsArgs) -> Result<()> {
+    if let Some(out) = &a.out {
+        torso_runtime::check_output(out)?;
+    }
     let rows = torso_eval::runs::evaluate(&a.runs)?;
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(["participant", "interface", "task", "metric", "value"])?;
@@ -186,23 +189,10 @@ fn slug(task: &str) -> String {
     if s.is_empty() { "task".into() } else { s }
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory.
+/// Writes `bytes` to `path` through a temporary file in the same directory (a missing folder
+/// is named in words).
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        std::fs::remove_file(&tmp).ok();
-    }
-    result.with_context(|| format!("{}: writing failed", path.display()))
+    Ok(torso_runtime::write_atomically(path, bytes)?)
 }
 
 fn run_study(a: StudyArgs) -> Result<()> {
