@@ -74,7 +74,7 @@ impl Table {
         let mut lines = Vec::new();
         for record in reader.records() {
             let record = record.map_err(csv_err)?;
-            let line = record.position().map_or(0, |p| p.line());
+            let line = record.position().map_or(0, |p| record_line(bytes, p));
             if record.len() != headers.len() {
                 return Err(EvalError::input(
                     file,
@@ -274,6 +274,26 @@ impl Table {
     }
 }
 
+/// The line a record starts on. The csv reader gives the position where it began looking for
+/// the record, before the blank and comment lines it skipped: count those too.
+fn record_line(bytes: &[u8], pos: &csv::Position) -> u64 {
+    let mut line = pos.line();
+    let mut at = usize::try_from(pos.byte()).unwrap_or(usize::MAX);
+    while let Some(rest) = bytes.get(at..) {
+        let Some(end) = rest.iter().position(|&b| b == b'\n') else {
+            break;
+        };
+        let text = &rest[..end];
+        let text = text.strip_suffix(b"\r").unwrap_or(text);
+        if !(text.is_empty() || text.starts_with(b"#")) {
+            break;
+        }
+        at += end + 1;
+        line += 1;
+    }
+    line
+}
+
 /// `n` cells, in words: "1 cell", "3 cells".
 fn cells(n: usize) -> String {
     if n == 1 {
@@ -308,6 +328,14 @@ mod tests {
             e,
             "in.csv: row 2 (line 4), column `x`: expected a finite number, found `abc`"
         );
+    }
+
+    #[test]
+    fn line_numbers_count_skipped_comment_and_blank_lines() {
+        let t = table("t,x\n# one\n\n# two\n0,abc\n\r\n1,2\n").unwrap();
+        assert_eq!(t.lines, vec![5, 7]);
+        let e = t.numbers("x").unwrap_err().to_string();
+        assert!(e.starts_with("in.csv: row 1 (line 5), column `x`"), "{e}");
     }
 
     #[test]

@@ -45,17 +45,45 @@ pub fn read_measurements(path: &Path) -> Result<Vec<Measurement>, SimError> {
     parse_measurements(file, path)
 }
 
+/// The line a record starts on. The csv reader gives the position where it began looking for
+/// the record, before the blank and comment lines it skipped: count those too.
+fn record_line(bytes: &[u8], pos: &csv::Position) -> u64 {
+    let mut line = pos.line();
+    let mut at = usize::try_from(pos.byte()).unwrap_or(usize::MAX);
+    while let Some(rest) = bytes.get(at..) {
+        let Some(end) = rest.iter().position(|&b| b == b'\n') else {
+            break;
+        };
+        let text = &rest[..end];
+        let text = text.strip_suffix(b"\r").unwrap_or(text);
+        if !(text.is_empty() || text.starts_with(b"#")) {
+            break;
+        }
+        at += end + 1;
+        line += 1;
+    }
+    line
+}
+
 /// Parses measurements from `reader`; `path` names the source in errors.
 pub fn parse_measurements(
-    reader: impl std::io::Read,
+    mut reader: impl std::io::Read,
     path: &Path,
 ) -> Result<Vec<Measurement>, SimError> {
+    // Read it whole (a gauge file is small), so error lines can skip blank and comment lines.
+    let mut bytes = Vec::new();
+    reader
+        .read_to_end(&mut bytes)
+        .map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .from_reader(reader);
+        .from_reader(bytes.as_slice());
     let io_err = |e: csv::Error| SimError::Data {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -88,7 +116,7 @@ pub fn parse_measurements(
     for (i, rec) in rdr.records().enumerate() {
         let row = i as u64 + 1;
         let rec = rec.map_err(io_err)?;
-        let line = rec.position().map_or(0, |p| p.line());
+        let line = rec.position().map_or(0, |p| record_line(&bytes, p));
         if rec.len() != headers.len() {
             return Err(SimError::Data {
                 path: path.to_path_buf(),
@@ -453,6 +481,10 @@ mod tests {
             e.ends_with("gauge.csv: row 1 (line 2) has 2 cells, the header has 3"),
             "{e}"
         );
+        let e = parse("angle_deg,force_n,phase\n# gauge A\n\n1,x,load\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("row 1 (line 4), column `force_n`"), "{e}");
         for empty in ["", "\n"] {
             let e = parse(empty).unwrap_err().to_string();
             assert!(e.contains("gauge.csv: the file is empty"), "{e}");
