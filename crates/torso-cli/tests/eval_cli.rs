@@ -288,6 +288,28 @@ fn preference_counts_higher_and_ties() {
 }
 
 #[test]
+fn preference_and_sus_read_uppercase_question_columns() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "pref.csv",
+        "participant,interface,q1,Q2\nP1,torso,5,2\nP1,joystick,4,4\n",
+    );
+    let v = json(&["stats", "preference", &f, "--format", "json"]);
+    let questions = v["tasks"][0]["questions"].as_array().unwrap();
+    assert_eq!(questions.len(), 2, "Q2 is counted: {v}");
+    assert_eq!(questions[1]["question"], "q2");
+    assert_eq!(questions[1]["counts"][1]["count"], 1, "{v}");
+    let f = write(
+        d.path(),
+        "sus.csv",
+        "participant,Q1,Q2,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10\nP1,5,1,5,1,5,1,5,1,5,1\n",
+    );
+    let v = json(&["stats", "sus", &f, "--format", "json"]);
+    assert!(near(&v["scores"][0]["score"], 100.0), "{v}");
+}
+
+#[test]
 fn study_report_on_the_example_data() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("report");
@@ -350,6 +372,71 @@ fn study_report_on_the_example_data() {
         (Some("path"), Some("CT"))
     );
     assert!(near(&first["test"]["pvalue"], 4.0 / 1024.0));
+}
+
+#[test]
+fn study_removes_its_own_stale_figures_and_nothing_else() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("report");
+    let o = out.to_str().unwrap();
+    let both = write(
+        d.path(),
+        "both.csv",
+        "participant,interface,task,metric,value\n\
+         P1,torso,path,CT,120\nP1,joystick,path,CT,115\nP2,torso,path,CT,118\nP2,joystick,path,CT,110\n\
+         P1,torso,transfer,CT,90\nP1,joystick,transfer,CT,80\nP2,torso,transfer,CT,91\nP2,joystick,transfer,CT,85\n",
+    );
+    let list = |dir: &Path| {
+        let mut f: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        f.sort();
+        f
+    };
+    let run = torso(&["eval", "study", "--metrics", &both, "--out", o]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    std::fs::write(out.join("mine.svg"), "a figure of the user's").unwrap();
+    // The transfer task is gone and the figures become PNG: the old SVGs go, the user's stays.
+    let path_only = write(
+        d.path(),
+        "path.csv",
+        "participant,interface,task,metric,value\n\
+         P1,torso,path,CT,120\nP1,joystick,path,CT,115\nP2,torso,path,CT,118\nP2,joystick,path,CT,110\n",
+    );
+    let run = torso(&[
+        "eval",
+        "study",
+        "--metrics",
+        &path_only,
+        "--out",
+        o,
+        "--figures",
+        "png",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(
+        list(&out),
+        vec!["mine.svg", "path.png", "report.md", "summary.json"]
+    );
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains(
+            "removed figures of an earlier run that this one does not draw: path.svg, transfer.svg"
+        ),
+        "{err}"
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["figures"], serde_json::json!(["path.png"]));
 }
 
 #[test]

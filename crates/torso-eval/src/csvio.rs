@@ -37,13 +37,11 @@ impl Table {
             .trim(csv::Trim::All)
             .comment(Some(b'#'))
             .has_headers(true)
+            .flexible(true)
             .from_reader(bytes);
         let csv_err = |e: csv::Error| {
             let line = e.position().map(|p| p.line());
             let message = match e.kind() {
-                csv::ErrorKind::UnequalLengths {
-                    expected_len, len, ..
-                } => format!("expected {expected_len} fields like the header, found {len}"),
                 csv::ErrorKind::Utf8 { .. } => "invalid UTF-8".to_string(),
                 _ => e.to_string(),
             };
@@ -69,14 +67,27 @@ impl Table {
             return Err(EvalError::input(
                 file,
                 Location::default(),
-                "empty file: expected a header row naming the columns",
+                "the file is empty: expected a header row naming the columns",
             ));
         }
         let mut rows = Vec::new();
         let mut lines = Vec::new();
         for record in reader.records() {
             let record = record.map_err(csv_err)?;
-            lines.push(record.position().map_or(0, |p| p.line()));
+            let line = record.position().map_or(0, |p| record_line(bytes, p));
+            if record.len() != headers.len() {
+                return Err(EvalError::input(
+                    file,
+                    Location::default(),
+                    format!(
+                        "row {} (line {line}) has {}, the header has {}",
+                        rows.len() + 1,
+                        cells(record.len()),
+                        headers.len()
+                    ),
+                ));
+            }
+            lines.push(line);
             rows.push(record.iter().map(str::to_string).collect());
         }
         Ok(Table {
@@ -211,40 +222,94 @@ impl Table {
         }
     }
 
-    /// The columns `q1`, `q2`, ... in the header: their indices in question order. Errors when
-    /// there are none or the numbering has a gap.
+    /// The columns `q1`, `q2`, ... in the header (`Q1`, `Q2`, ... too: the letter's case does
+    /// not matter): their indices in question order. Errors when there are none, when the
+    /// numbering has a gap, or when a question appears twice (`q2` and `Q2`).
     pub fn question_columns(&self) -> Result<Vec<usize>, EvalError> {
         let mut found: Vec<(usize, usize)> = self
             .headers
             .iter()
             .enumerate()
-            .filter_map(|(i, h)| {
-                h.strip_prefix('q')
-                    .and_then(|k| k.parse::<usize>().ok())
-                    .map(|k| (k, i))
-            })
+            .filter_map(|(i, h)| question_number(h).map(|k| (k, i)))
             .collect();
         found.sort();
+        if let Some(w) = found.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(self.twice(w[0].1, w[1].1));
+        }
         if found.is_empty() {
-            return Err(self
-                .column("q1")
-                .err()
-                .unwrap_or_else(|| self.file_error("no q1")));
+            return Err(self.missing_question(1));
         }
         for (expected, (k, _)) in (1..).zip(&found) {
             if *k != expected {
-                return Err(self
-                    .column(&format!("q{expected}"))
-                    .err()
-                    .unwrap_or_else(|| {
-                        self.file_error(format!(
-                            "question columns must be q1, q2, ...: found q{k} twice"
-                        ))
-                    }));
+                return Err(self.missing_question(expected));
             }
         }
         Ok(found.into_iter().map(|(_, i)| i).collect())
     }
+
+    /// The column of question `k`: `qk` or `Qk`.
+    pub fn question_column(&self, k: usize) -> Result<usize, EvalError> {
+        let cols: Vec<usize> = (0..self.headers.len())
+            .filter(|&i| question_number(&self.headers[i]) == Some(k))
+            .collect();
+        match cols[..] {
+            [i] => Ok(i),
+            [i, j, ..] => Err(self.twice(i, j)),
+            [] => Err(self.missing_question(k)),
+        }
+    }
+
+    fn twice(&self, i: usize, j: usize) -> EvalError {
+        self.file_error(format!(
+            "columns `{}` and `{}` are the same question (the letter's case does not matter): keep one",
+            self.headers[i], self.headers[j]
+        ))
+    }
+
+    fn missing_question(&self, k: usize) -> EvalError {
+        let name = format!("q{k}");
+        self.column(&name)
+            .err()
+            .unwrap_or_else(|| self.file_error(format!("no column `{name}`")))
+    }
+}
+
+/// The line a record starts on. The csv reader gives the position where it began looking for
+/// the record, before the blank and comment lines it skipped: count those too.
+fn record_line(bytes: &[u8], pos: &csv::Position) -> u64 {
+    let mut line = pos.line();
+    let mut at = usize::try_from(pos.byte()).unwrap_or(usize::MAX);
+    while let Some(rest) = bytes.get(at..) {
+        let Some(end) = rest.iter().position(|&b| b == b'\n') else {
+            break;
+        };
+        let text = &rest[..end];
+        let text = text.strip_suffix(b"\r").unwrap_or(text);
+        if !(text.is_empty() || text.starts_with(b"#")) {
+            break;
+        }
+        at += end + 1;
+        line += 1;
+    }
+    line
+}
+
+/// `n` cells, in words: "1 cell", "3 cells".
+fn cells(n: usize) -> String {
+    if n == 1 {
+        "1 cell".into()
+    } else {
+        format!("{n} cells")
+    }
+}
+
+/// The number of a question column `q7` or `Q7`, if `header` is one.
+fn question_number(header: &str) -> Option<usize> {
+    let digits = header.strip_prefix(['q', 'Q'])?;
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
 }
 
 #[cfg(test)]
@@ -266,6 +331,14 @@ mod tests {
     }
 
     #[test]
+    fn line_numbers_count_skipped_comment_and_blank_lines() {
+        let t = table("t,x\n# one\n\n# two\n0,abc\n\r\n1,2\n").unwrap();
+        assert_eq!(t.lines, vec![5, 7]);
+        let e = t.numbers("x").unwrap_err().to_string();
+        assert!(e.starts_with("in.csv: row 1 (line 5), column `x`"), "{e}");
+    }
+
+    #[test]
     fn missing_column_lists_the_header() {
         let t = table("t,y\n0,1\n").unwrap();
         let e = t.numbers("x").unwrap_err().to_string();
@@ -276,12 +349,19 @@ mod tests {
     #[test]
     fn ragged_row_and_nan_are_errors() {
         let e = table("a,b\n1,2\n3\n").unwrap_err().to_string();
-        assert!(
-            e.contains("line 3") && e.contains("expected 2 fields"),
-            "{e}"
-        );
+        assert_eq!(e, "in.csv: row 2 (line 3) has 1 cell, the header has 2");
+        let e = table("a,b\n# c\n1,2,3\n").unwrap_err().to_string();
+        assert_eq!(e, "in.csv: row 1 (line 3) has 3 cells, the header has 2");
         let t = table("a\nNaN\n").unwrap();
         assert!(t.numbers("a").is_err());
+    }
+
+    #[test]
+    fn an_empty_file_is_called_empty() {
+        for text in ["", "\n", "\u{feff}", "# only a comment\n"] {
+            let e = table(text).unwrap_err().to_string();
+            assert!(e.starts_with("in.csv: the file is empty"), "{text:?}: {e}");
+        }
     }
 
     #[test]
@@ -297,5 +377,22 @@ mod tests {
         assert!(e.contains("`q2`"), "{e}");
         let t = table("q2,participant,q1\n1,P,2\n").unwrap();
         assert_eq!(t.question_columns().unwrap(), vec![2, 0]);
+    }
+
+    #[test]
+    fn question_columns_ignore_the_letters_case_but_not_duplicates() {
+        let t = table("participant,q1,Q2\nP1,1,2\n").unwrap();
+        assert_eq!(t.question_columns().unwrap(), vec![1, 2]);
+        assert_eq!(t.question_column(2).unwrap(), 2);
+        let t = table("participant,q1,q2,Q2\nP1,1,2,3\n").unwrap();
+        let e = t.question_columns().unwrap_err().to_string();
+        assert!(
+            e.contains("columns `q2` and `Q2` are the same question"),
+            "{e}"
+        );
+        assert!(t.question_column(2).is_err());
+        // Not questions: no number, or more than digits after the letter.
+        let t = table("participant,q1,q,q2b,quality\nP1,1,2,3,4\n").unwrap();
+        assert_eq!(t.question_columns().unwrap(), vec![1]);
     }
 }
