@@ -193,8 +193,21 @@ fn wilcoxon_picks_the_column_and_refuses_bad_pairs() {
         e.contains("x.csv and ") && e.contains("y.csv") && e.contains("3 rows against 2"),
         "{e}"
     );
+    // One column besides `participant`: --column may be left out.
     let e = fails(&["stats", "wilcoxon", "--x", &x, "--y", &y]);
-    assert!(e.contains("x.csv") && e.contains("--column"), "{e}");
+    assert!(e.contains("3 rows against 2"), "{e}");
+    let two = write(
+        d.path(),
+        "two.csv",
+        "participant,CT,SUS\nP1,10,50\nP2,12,60\n",
+    );
+    let e = fails(&["stats", "wilcoxon", "--x", &two, "--y", &y]);
+    assert!(
+        e.contains("two.csv")
+            && e.contains("2 columns besides `participant` (CT, SUS)")
+            && e.contains("--column"),
+        "{e}"
+    );
     let y = write(d.path(), "y.csv", "participant,CT\nP1,9\nP2,ten\nP3,1\n");
     let e = fails(&["stats", "wilcoxon", "--x", &x, "--y", &y, "--column", "CT"]);
     assert!(

@@ -183,14 +183,19 @@ struct Sample {
 
 fn sample(path: &Path, column: Option<&str>) -> Result<Sample, EvalError> {
     let t = Table::read(path)?;
+    // Without --column the sample is the one column besides `participant`.
+    let data: Vec<&String> = t.headers.iter().filter(|h| *h != "participant").collect();
     let name = match column {
         Some(c) => c.to_string(),
-        None if t.headers.len() == 1 => t.headers[0].clone(),
+        None if data.len() == 1 => data[0].clone(),
         None => {
             return Err(t.file_error(format!(
-                "{} columns ({}): choose one with --column",
-                t.headers.len(),
-                t.headers.join(", ")
+                "{} columns besides `participant` ({}): choose one with --column",
+                data.len(),
+                data.iter()
+                    .map(|h| h.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )));
         }
     };
