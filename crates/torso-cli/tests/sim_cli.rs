@@ -149,6 +149,120 @@ fn sweep_writes_csv_rows_in_order_and_figures() {
     }
     let svg = std::fs::read_to_string(plot.join("stiffness-time.svg")).unwrap();
     assert!(svg.contains("time t (s)") && svg.contains("k_s = 2000 N/m"));
+    // The zoom on the force step, and both sweep panels mark m g / l.
+    assert!(
+        svg.contains("(c) θ(t) after the force step at t = 2 s"),
+        "zoom panel"
+    );
+    let sweep = std::fs::read_to_string(plot.join("stiffness-sweep.svg")).unwrap();
+    assert_eq!(sweep.matches("m g / l = 1308 N/m").count(), 2);
+    assert!(sweep.contains("unstable at rest"));
+    // A sweep says how many runs it starts, and how to stop it.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("sweep: 4 runs on") && err.contains("Ctrl-C"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_fixed_step_beyond_the_stability_limit_is_reported_as_divergence_not_a_fall() {
+    let out = torso(&["sim", "stiffness", "--integrator", "euler", "--dt", "0.05"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!text.contains("fell"), "{text}");
+    assert_eq!(text.matches("the integrator diverged").count(), 2, "{text}");
+    assert!(text.contains("this is not a fall"), "{text}");
+    assert!(
+        text.contains("beyond the stability limit of 27.6 ms"),
+        "{text}"
+    );
+    assert!(
+        text.contains("beyond the stability limit of 14.3 ms"),
+        "{text}"
+    );
+    let v = ok_json(&[
+        "sim",
+        "stiffness",
+        "--ks",
+        "2000",
+        "--integrator",
+        "euler",
+        "--dt",
+        "0.05",
+        "--format",
+        "json",
+    ]);
+    let r = &v["results"][0];
+    assert!(r["fell_at_s"].is_null() && r["a_aa"].is_null());
+    assert!((r["diverged_at_s"].as_f64().unwrap() - 18.3).abs() < 1e-9);
+    assert_eq!(r["integrator_stable"], false);
+    assert!((r["step_limit_s"].as_f64().unwrap() - 0.0276).abs() < 1e-4);
+    // Within the limit, the same integrator is trusted and says nothing of the kind.
+    let out = torso(&["sim", "stiffness", "--integrator", "euler", "--dt", "0.009"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        !text.contains("diverged") && !text.contains("stability limit"),
+        "{text}"
+    );
+}
+
+/// Ctrl-C during a long sweep: the runs in progress finish, nothing is printed or written,
+/// and the exit status is the shell's 130.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_sweep_cleanly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("figs");
+    // A million short runs: minutes of work, so it is surely still running when the signal
+    // comes (if the signal were ignored, the sweep would end with status 0 and fail below).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_torso"))
+        .args([
+            "sim",
+            "stiffness",
+            "--sweep",
+            "1500:1001499:1",
+            "--levels",
+            "0,0.5",
+            "--stage-s",
+            "2",
+            "--integrator",
+            "euler",
+            "--dt",
+            "0.005",
+            "--plot",
+        ])
+        .arg(&plot)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    err.read_line(&mut first).unwrap();
+    // The handler is installed before this line is printed.
+    assert!(
+        first.contains("1000000 runs") && first.contains("Ctrl-C"),
+        "{first}"
+    );
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{rest}");
+    assert!(rest.contains("interrupted (Ctrl-C) after"), "{rest}");
+    assert!(
+        rest.contains("of 1000000 runs: nothing was written"),
+        "{rest}"
+    );
+    assert!(out.stdout.is_empty());
+    assert!(!plot.exists());
 }
 
 #[test]

@@ -189,6 +189,94 @@ where
     Ok(())
 }
 
+/// How a legend entry drawn by [`legend_strip`] looks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Swatch {
+    /// A filled box with an outline of the same colour (a filled region).
+    Fill(RGBColor),
+    /// A filled box without outline in a translucent colour (a shaded band).
+    Shade(RGBAColor),
+    /// A solid line of the given width.
+    Line(RGBColor, u32),
+    /// A dashed line of the given width.
+    Dashed(RGBColor, u32),
+    /// A filled dot.
+    Dot(RGBColor),
+    /// An open circle.
+    Ring(RGBColor),
+}
+
+/// Which way [`legend_strip`] lays out its entries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Side by side, left to right (a strip under a chart).
+    Row,
+    /// One under the other (a column beside a chart).
+    Column,
+}
+
+/// Draws a legend of `entries` in its own drawing area (beside or below a chart), so that it
+/// can never cover the data. Starts `inset` pixels from the area's left edge.
+pub fn legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(Swatch, String)],
+    flow: Flow,
+    inset: i32,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let font = (FAMILY, style::TICK).into_font();
+    let text_style = TextStyle::from(font.clone()).pos(plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Left,
+        plotters::style::text_anchor::VPos::Center,
+    ));
+    let (mut x, mut y) = (inset, 12i32);
+    for (swatch, label) in entries {
+        match *swatch {
+            Swatch::Fill(c) => {
+                area.draw(&Rectangle::new(
+                    [(x, y - 7), (x + 18, y + 7)],
+                    c.mix(0.5).filled(),
+                ))?;
+                area.draw(&Rectangle::new(
+                    [(x, y - 7), (x + 18, y + 7)],
+                    c.stroke_width(2),
+                ))?;
+            }
+            Swatch::Shade(c) => {
+                area.draw(&Rectangle::new([(x, y - 7), (x + 18, y + 7)], c.filled()))?;
+            }
+            Swatch::Line(c, w) => {
+                area.draw(&PathElement::new([(x, y), (x + 18, y)], c.stroke_width(w)))?;
+            }
+            Swatch::Dashed(c, w) => {
+                for k in 0..3 {
+                    area.draw(&PathElement::new(
+                        [(x + 7 * k, y), (x + 7 * k + 4, y)],
+                        c.stroke_width(w),
+                    ))?;
+                }
+            }
+            Swatch::Dot(c) => {
+                area.draw(&Circle::new((x + 9, y), 4, c.filled()))?;
+            }
+            Swatch::Ring(c) => {
+                area.draw(&Circle::new((x + 9, y), 5, c.stroke_width(2)))?;
+            }
+        }
+        area.draw(&Text::new(label.clone(), (x + 24, y), text_style.clone()))?;
+        match flow {
+            Flow::Row => {
+                let (w, _) = area.estimate_text_size(label, &text_style)?;
+                x += 24 + w as i32 + 28;
+            }
+            Flow::Column => y += 24,
+        }
+    }
+    Ok(())
+}
+
 /// Tick labels: up to four decimals, trailing zeros trimmed, never `-0`.
 pub fn tick(x: &f64) -> String {
     let x = if x.abs() < 1e-9 { 0.0 } else { *x };
@@ -280,6 +368,45 @@ mod tests {
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
         // No temporary files left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    struct Legend(Flow);
+    impl Figure for Legend {
+        fn size(&self) -> (u32, u32) {
+            (400, 80)
+        }
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+        where
+            DB::ErrorType: 'static,
+        {
+            let c = style::series(0);
+            let entries: Vec<(Swatch, String)> = [
+                Swatch::Fill(c),
+                Swatch::Shade(c.mix(0.3)),
+                Swatch::Line(c, 2),
+                Swatch::Dashed(c, 2),
+                Swatch::Dot(c),
+                Swatch::Ring(c),
+            ]
+            .into_iter()
+            .enumerate()
+            .map(|(i, s)| (s, format!("entry {i}")))
+            .collect();
+            legend_strip(root, &entries, self.0, 5)
+        }
+    }
+
+    #[test]
+    fn legend_strip_writes_every_label() {
+        let dir = tempfile::tempdir().unwrap();
+        for flow in [Flow::Row, Flow::Column] {
+            let svg = dir.path().join("legend.svg");
+            save(&Legend(flow), &svg).unwrap();
+            let text = std::fs::read_to_string(&svg).unwrap();
+            for i in 0..6 {
+                assert!(text.contains(&format!("entry {i}")), "{flow:?} {i}");
+            }
+        }
     }
 
     #[test]

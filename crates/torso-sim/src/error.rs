@@ -31,6 +31,14 @@ pub enum SimError {
         /// Why it stopped.
         reason: String,
     },
+    /// A sweep was stopped (Ctrl-C) before every run finished.
+    #[error("interrupted after {done} of {total} runs")]
+    Interrupted {
+        /// Runs that finished.
+        done: usize,
+        /// Runs asked for.
+        total: usize,
+    },
     /// Reading a file failed.
     #[error("{path}: {source}")]
     Io {

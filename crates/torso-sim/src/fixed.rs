@@ -60,6 +60,47 @@ pub fn effective_rate(
     r(lambda * dt).norm().ln() / dt
 }
 
+/// The largest step `dt` for which a fixed-step method with stability function `r` keeps
+/// every decaying mode in `eigenvalues` decaying, `|R(lambda dt)| <= 1` (s). Modes that do not
+/// decay (`Re lambda >= 0`) set no limit; `None` when no mode sets one. For explicit Euler this
+/// is `min(-2 Re lambda / |lambda|^2)`.
+pub fn stability_limit(
+    eigenvalues: &[Complex<f64>],
+    r: impl Fn(Complex<f64>) -> Complex<f64>,
+) -> Option<f64> {
+    let grows = |lambda: Complex<f64>, dt: f64| r(lambda * dt).norm() > 1.0;
+    eigenvalues
+        .iter()
+        .filter(|l| l.re < 0.0 && l.norm().is_finite())
+        .filter_map(|&lambda| {
+            // Bracket the boundary along the ray lambda * dt, then bisect. Steps are scaled by
+            // the mode's own time scale 1/|lambda|; past 100/|lambda| every explicit method of
+            // this kind has long left its stability region.
+            let scale = 1.0 / lambda.norm();
+            let mut hi = scale * 1e-3;
+            while !grows(lambda, hi) {
+                hi *= 2.0;
+                if hi > 100.0 * scale {
+                    return None;
+                }
+            }
+            let mut lo = hi / 2.0;
+            if grows(lambda, lo) {
+                lo = 0.0;
+            }
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if grows(lambda, mid) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            Some(lo)
+        })
+        .min_by(f64::total_cmp)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -101,6 +142,30 @@ mod tests {
             "order {order}, errors {e1:e} {e2:e}"
         );
         assert!(e2 < 1e-6);
+    }
+
+    #[test]
+    fn euler_stability_limit_is_the_closed_form_and_rk4s_is_longer() {
+        let ev = [
+            Complex::new(-0.34, 0.0),
+            Complex::new(-1.16, 9.10),
+            Complex::new(-1.16, -9.10),
+        ];
+        let euler = stability_limit(&ev, euler_amplification).unwrap();
+        let closed = 2.0 * 1.16 / (1.16f64.powi(2) + 9.10f64.powi(2));
+        assert!((euler - closed).abs() < 1e-12, "{euler} vs {closed}");
+        // Just inside the limit the mode decays, just outside it grows.
+        let lambda = ev[1];
+        assert!(effective_rate(lambda, 0.999 * euler, euler_amplification) < 0.0);
+        assert!(effective_rate(lambda, 1.001 * euler, euler_amplification) > 0.0);
+        let rk4 = stability_limit(&ev, rk4_amplification).unwrap();
+        assert!(rk4 > 5.0 * euler, "{rk4} vs {euler}");
+        assert!(effective_rate(lambda, 1.001 * rk4, rk4_amplification) > 0.0);
+        // Growing or neutral modes set no limit.
+        assert_eq!(
+            stability_limit(&[Complex::new(0.5, 1.0)], euler_amplification),
+            None
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use crate::SimError;
 use crate::error::check;
-use crate::fixed::{effective_rate, euler_amplification, rk4_amplification};
+use crate::fixed::{effective_rate, euler_amplification, rk4_amplification, stability_limit};
 use crate::linear::{eigenvalues, is_stable, oscillatory_mode};
 use crate::metrics::Metrics;
 use crate::model::Params;
@@ -12,6 +12,7 @@ use crate::profile::ForceProfile;
 use crate::run::{Integrator, RunOptions, Sample, simulate};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Units of the reported angular acceleration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -74,12 +75,14 @@ pub struct ModeDecay {
 pub struct StiffnessResult {
     /// Spring stiffness, N/m.
     pub k_s: f64,
-    /// `A_aa` in [`StiffnessResult::units`]; `None` if the upper body fell.
+    /// `A_aa` in [`StiffnessResult::units`]; `None` if the run stopped early (the upper body
+    /// fell, or the integrator diverged) or the step is beyond the integrator's stability
+    /// limit.
     pub a_aa: Option<f64>,
     /// `rad/s^2` or `deg/s^2`.
     pub units: &'static str,
-    /// Delay after the first force step, s (`None` without a step, or if the upper body
-    /// fell before the stepped stage ended).
+    /// Delay after the first force step, s (`None` without a step, if the upper body fell
+    /// before the stepped stage ended, or if the step is beyond the stability limit).
     pub delay_s: Option<f64>,
     /// Peak `|theta|`, degrees.
     pub peak_theta_deg: f64,
@@ -95,8 +98,21 @@ pub struct StiffnessResult {
     pub eigenvalues: Vec<[f64; 2]>,
     /// The least-damped oscillatory mode's decay, exact and with the integrator.
     pub oscillatory_mode: Option<ModeDecay>,
-    /// Time at which `|theta|` reached the fall angle and the run stopped, s.
+    /// Time at which `|theta|` reached the fall angle and the run stopped, s: the upper body
+    /// fell. `None` when the run stopped because the integrator diverged (see
+    /// `diverged_at_s`).
     pub fell_at_s: Option<f64>,
+    /// The largest fixed step for which the integrator keeps every decaying mode of the
+    /// linearised loop decaying, s (`None` for the adaptive integrator, which controls its
+    /// own step, and when no mode sets a limit).
+    pub step_limit_s: Option<f64>,
+    /// Whether the integrator's step is within `step_limit_s` (always true for `dopri`).
+    /// When false the numbers come from a diverging integration, not from the model.
+    pub integrator_stable: bool,
+    /// Time at which `|theta|` reached the fall angle in a loop that is stable at rest,
+    /// integrated with a step beyond `step_limit_s`: the integrator diverged; the model did
+    /// not fall.
+    pub diverged_at_s: Option<f64>,
     /// Integrator name.
     pub integrator: &'static str,
     /// Samples averaged for `A_aa`.
@@ -172,11 +188,33 @@ impl Study {
                 Integrator::Euler { dt } => effective_rate(lambda, dt, euler_amplification),
             },
         });
-        let fell = outcome.fell_at_s;
+        let stable = is_stable(&ev);
+        let step_limit_s = match self.integrator {
+            Integrator::Dopri { .. } => None,
+            Integrator::Rk4 { .. } => stability_limit(&ev, rk4_amplification),
+            Integrator::Euler { .. } => stability_limit(&ev, euler_amplification),
+        };
+        let integrator_stable = match (self.integrator, step_limit_s) {
+            (Integrator::Rk4 { dt } | Integrator::Euler { dt }, Some(limit)) => dt <= limit,
+            _ => true,
+        };
+        // A loop that is stable at rest, stepped beyond the step limit, that "falls" has been
+        // blown up by the integrator.
+        let diverged = stable && !integrator_stable;
+        let (fell, diverged_at_s) = match outcome.fell_at_s {
+            Some(t) if diverged => (None, Some(t)),
+            other => (other, None),
+        };
+        let stopped = outcome.fell_at_s.is_some();
+        // Numbers from a diverging integration describe the integrator, not the model.
+        if !integrator_stable {
+            summary.delay_s = None;
+            summary.step_velocity_mps = None;
+        }
         Ok((
             StiffnessResult {
                 k_s,
-                a_aa: if fell.is_none() {
+                a_aa: if !stopped && integrator_stable {
                     Some(summary.a_aa_rad_s2 * self.units.per_rad())
                 } else {
                     None
@@ -186,10 +224,13 @@ impl Study {
                 peak_theta_deg: summary.peak_theta_rad.to_degrees(),
                 final_velocity_mps: outcome.end[1],
                 step_velocity_mps: summary.step_velocity_mps,
-                stable: is_stable(&ev),
+                stable,
                 eigenvalues: ev.iter().map(|e| [e.re, e.im]).collect(),
                 oscillatory_mode: mode,
                 fell_at_s: fell,
+                step_limit_s,
+                integrator_stable,
+                diverged_at_s,
                 integrator: self.integrator.name(),
                 samples: summary.samples,
             },
@@ -204,14 +245,38 @@ impl Study {
         stiffnesses: &[f64],
         tick: &(dyn Fn() + Sync),
     ) -> Result<Vec<StiffnessResult>, SimError> {
-        stiffnesses
+        self.sweep_until(stiffnesses, tick, &AtomicBool::new(false))
+    }
+
+    /// [`Study::sweep`] that stops early when `stop` is set (e.g. by a Ctrl-C handler): runs
+    /// already started finish, no new one starts, and the result is
+    /// [`SimError::Interrupted`] with the number of runs that finished.
+    pub fn sweep_until(
+        &self,
+        stiffnesses: &[f64],
+        tick: &(dyn Fn() + Sync),
+        stop: &AtomicBool,
+    ) -> Result<Vec<StiffnessResult>, SimError> {
+        let done = AtomicUsize::new(0);
+        let results: Vec<Option<Result<StiffnessResult, SimError>>> = stiffnesses
             .par_iter()
             .map(|&k| {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
                 let r = self.evaluate(k);
+                done.fetch_add(1, Ordering::Relaxed);
                 tick();
-                r
+                Some(r)
             })
-            .collect()
+            .collect();
+        if results.iter().any(Option::is_none) {
+            return Err(SimError::Interrupted {
+                done: done.load(Ordering::Relaxed),
+                total: stiffnesses.len(),
+            });
+        }
+        results.into_iter().flatten().collect()
     }
 }
 
@@ -262,6 +327,79 @@ pub fn parse_sweep(text: &str) -> Result<Vec<f64>, SimError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_set_stop_flag_ends_the_sweep_early_and_says_how_far_it_got() {
+        let study = Study {
+            profile: ForceProfile::new(vec![0.0, 0.5], 1.0, 33.65).unwrap(),
+            integrator: Integrator::Euler { dt: 0.01 },
+            ..Study::paper().unwrap()
+        };
+        let ks: Vec<f64> = (0..200).map(|i| 2000.0 + i as f64).collect();
+        let stop = AtomicBool::new(false);
+        let ticks = AtomicUsize::new(0);
+        // The third finished run pulls the brake, as a Ctrl-C handler would.
+        let tick = || {
+            if ticks.fetch_add(1, Ordering::SeqCst) + 1 == 3 {
+                stop.store(true, Ordering::SeqCst);
+            }
+        };
+        match study.sweep_until(&ks, &tick, &stop) {
+            Err(SimError::Interrupted { done, total }) => {
+                assert_eq!(total, 200);
+                // Runs already started on other threads may finish; no new one starts.
+                assert!(
+                    (3..3 + rayon::current_num_threads()).contains(&done),
+                    "{done}"
+                );
+                assert_eq!(done, ticks.load(Ordering::SeqCst));
+            }
+            other => panic!("expected an interruption, got {other:?}"),
+        }
+        // Without the flag, every run comes back in order.
+        let r = study.sweep(&ks[..5], &|| {}).unwrap();
+        assert_eq!(
+            r.iter().map(|r| r.k_s).collect::<Vec<_>>(),
+            ks[..5].to_vec()
+        );
+    }
+
+    #[test]
+    fn a_step_beyond_the_stability_limit_is_divergence_not_a_fall() {
+        let euler = |dt: f64| Study {
+            integrator: Integrator::Euler { dt },
+            ..Study::paper().unwrap()
+        };
+        // 50 ms is beyond explicit Euler's 27.6 ms limit for the 2000 N/m oscillatory mode.
+        let r = euler(0.05).evaluate(2000.0).unwrap();
+        let limit = r.step_limit_s.unwrap();
+        assert!((limit - 0.0276).abs() < 0.0005, "{limit}");
+        assert!(r.stable && !r.integrator_stable);
+        assert_eq!(r.fell_at_s, None);
+        let t = r.diverged_at_s.unwrap();
+        assert!(t > 10.0 && t < 110.0, "{t}");
+        assert!(r.a_aa.is_none());
+        // 20 ms is beyond the 3000 N/m limit (14.3 ms): even where the run does not blow up
+        // to 90 degrees, its numbers are withheld.
+        let r = euler(0.02).evaluate(3400.0).unwrap();
+        assert!(!r.integrator_stable && r.a_aa.is_none() && r.delay_s.is_none());
+        // At the paper's 9 ms it is within the limit and nothing stops.
+        let r = euler(0.009).evaluate(2000.0).unwrap();
+        assert!(r.integrator_stable && r.diverged_at_s.is_none() && r.fell_at_s.is_none());
+        // A real fall (the printed sign's unstable loop) stays a fall, whatever the step.
+        let printed = Study {
+            params: Params {
+                sign: crate::model::ControlSign::Printed,
+                ..Params::default()
+            },
+            ..euler(0.05)
+        };
+        let r = printed.evaluate(2000.0).unwrap();
+        assert!(!r.stable && r.fell_at_s.is_some() && r.diverged_at_s.is_none());
+        // The adaptive integrator has no step limit.
+        let r = Study::paper().unwrap().evaluate(2000.0).unwrap();
+        assert!(r.step_limit_s.is_none() && r.integrator_stable);
+    }
 
     #[test]
     fn sweep_grid_includes_both_ends() {

@@ -8,11 +8,10 @@ use anyhow::Result;
 use clap::{Args, Subcommand};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::PathBuf;
 use torso_core::joystick::{Gate, Joystick};
 use torso_core::mapping::Mapping;
-use torso_plot::{DrawResult, FAMILY, Figure, style};
+use torso_plot::{DrawResult, FAMILY, Figure, Flow, Swatch, style};
 
 /// `torso plot` subcommands.
 #[derive(Subcommand)]
@@ -224,63 +223,12 @@ impl VelocitySpace {
     }
 }
 
-/// How a legend entry is drawn.
-#[derive(Clone, Copy)]
-enum Swatch {
-    Fill(RGBColor),
-    Line(RGBColor, u32),
-    Dashed(RGBColor),
-}
-
-/// A legend in a row below the chart, so it never covers the data.
-fn legend_row<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    entries: &[(Swatch, &str)],
-) -> DrawResult
-where
-    DB::ErrorType: 'static,
-{
-    let font = (FAMILY, style::TICK).into_font();
-    let mut x = 70i32;
-    let y = 12i32;
-    for (swatch, label) in entries {
-        match *swatch {
-            Swatch::Fill(c) => {
-                area.draw(&Rectangle::new(
-                    [(x, y - 7), (x + 18, y + 7)],
-                    c.mix(0.5).filled(),
-                ))?;
-                area.draw(&Rectangle::new(
-                    [(x, y - 7), (x + 18, y + 7)],
-                    c.stroke_width(2),
-                ))?;
-            }
-            Swatch::Line(c, w) => {
-                area.draw(&PathElement::new([(x, y), (x + 18, y)], c.stroke_width(w)))?;
-            }
-            Swatch::Dashed(c) => {
-                for k in 0..3 {
-                    area.draw(&PathElement::new(
-                        [(x + 7 * k, y), (x + 7 * k + 4, y)],
-                        c.stroke_width(2),
-                    ))?;
-                }
-            }
-        }
-        let anchored = TextStyle::from(font.clone()).pos(Pos::new(HPos::Left, VPos::Center));
-        area.draw(&Text::new(label.to_string(), (x + 24, y), anchored))?;
-        let (w, _) = area.estimate_text_size(label, &TextStyle::from(font.clone()))?;
-        x += 24 + w as i32 + 28;
-    }
-    Ok(())
-}
-
 /// One panel: the chart over `area`, a filled polygon per layer, then the legend below.
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     draw: impl FnOnce(&mut torso_plot::F64Chart<'_, '_, DB>) -> DrawResult,
-    entries: &[(Swatch, &str)],
+    entries: &[(Swatch, String)],
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -299,7 +247,7 @@ where
         "v / v_max (linear)",
     )?;
     draw(&mut chart)?;
-    legend_row(&bottom, entries)
+    torso_plot::legend_strip(&bottom, entries, Flow::Row, 70)
 }
 
 fn closed(poly: &[(f64, f64)]) -> Vec<(f64, f64)> {
@@ -337,7 +285,7 @@ impl Figure for VelocitySpace {
                 )])?;
                 Ok(())
             },
-            &[(Swatch::Fill(blue), "reachable (v, ω)")],
+            &[(Swatch::Fill(blue), "reachable (v, ω)".into())],
         )?;
         panel(
             &right,
@@ -364,9 +312,9 @@ impl Figure for VelocitySpace {
                 Ok(())
             },
             &[
-                (Swatch::Fill(green), "forward (θ_b ≥ 0)"),
-                (Swatch::Line(orange, 6), "backward (θ_b < 0)"),
-                (Swatch::Dashed(grey), "joystick (a)"),
+                (Swatch::Fill(green), "forward (θ_b ≥ 0)".into()),
+                (Swatch::Line(orange, 6), "backward (θ_b < 0)".into()),
+                (Swatch::Dashed(grey, 2), "joystick (a)".into()),
             ],
         )?;
         Ok(())

@@ -10,6 +10,9 @@ use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use torso_sim::SimError;
 use torso_sim::dopri::Dopri5;
 use torso_sim::model::{ControlSign, PAPER_H_MAX_N, Params};
 use torso_sim::profile::{ForceProfile, PAPER_LEVELS, PAPER_STAGE_S, parse_levels};
@@ -202,9 +205,14 @@ fn stiffness(a: StiffnessArgs) -> Result<()> {
         ks = vec![2000.0, 3000.0];
     }
     let all: Vec<f64> = ks.iter().chain(swept.iter()).copied().collect();
-    let bar = progress(all.len() as u64);
-    let results = study.sweep(&all, &|| bar.inc(1))?;
-    bar.finish_and_clear();
+    let results = if a.sweep.is_some() {
+        run_sweep(&study, &all)?
+    } else {
+        let bar = progress(all.len() as u64);
+        let r = study.sweep(&all, &|| bar.inc(1))?;
+        bar.finish_and_clear();
+        r
+    };
     let report = Report {
         min_support_stiffness_n_per_m: study.params.min_support_stiffness(),
         results,
@@ -221,6 +229,106 @@ fn stiffness(a: StiffnessArgs) -> Result<()> {
         OutFormat::Table => write_table(&mut out, &study, &report),
     };
     quiet_broken_pipe(written)
+}
+
+/// Set by the Ctrl-C handler: the sweep starts no new run.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Lets Ctrl-C stop a sweep cleanly: the first press lets the runs in progress finish and
+/// starts no new one; a second press exits at once.
+fn stop_on_ctrl_c() -> Result<()> {
+    ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    })
+    .context("cannot install the Ctrl-C handler")
+}
+
+/// A duration as a person reads it: "35 ms", "4.2 s", "17 min", "2.4 h".
+fn human(d: Duration) -> String {
+    let s = d.as_secs_f64();
+    if s < 1.0 {
+        format!("{:.0} ms", 1000.0 * s)
+    } else if s < 90.0 {
+        format!("{s:.1} s")
+    } else if s < 90.0 * 60.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+/// Runs a `--sweep`: says how many runs on how many threads, times a first few (spread over
+/// the sweep, since runs that fall stop early and are cheaper) and says how long all should
+/// take, then runs the rest; Ctrl-C stops cleanly (nothing is written, exit status 130).
+fn run_sweep(study: &Study, all: &[f64]) -> Result<Vec<StiffnessResult>> {
+    stop_on_ctrl_c()?;
+    let threads = rayon::current_num_threads();
+    let n = all.len();
+    eprintln!(
+        "sweep: {n} run{} on {threads} thread{}; Ctrl-C stops it",
+        if n == 1 { "" } else { "s" },
+        if threads == 1 { "" } else { "s" }
+    );
+    let bar = progress(n as u64);
+    let m = n.min(4 * threads);
+    let first: Vec<usize> = (0..m).map(|i| i * n / m).collect();
+    let rest: Vec<usize> = (0..n).filter(|i| first.binary_search(i).is_err()).collect();
+    let pick = |idx: &[usize]| idx.iter().map(|&i| all[i]).collect::<Vec<f64>>();
+    let started = Instant::now();
+    let timed = interruptible(
+        study.sweep_until(&pick(&first), &|| bar.inc(1), &STOP),
+        &bar,
+        0,
+        n,
+    )?;
+    let mut slots: Vec<Option<StiffnessResult>> = vec![None; n];
+    for (&i, r) in first.iter().zip(timed) {
+        slots[i] = Some(r);
+    }
+    if !rest.is_empty() {
+        let took = started.elapsed();
+        let expected = took.mul_f64(n as f64 / m as f64);
+        bar.suspend(|| {
+            eprintln!(
+                "sweep: {m} runs spread over the sweep took {}; expect about {} for all {n}",
+                human(took),
+                human(expected)
+            )
+        });
+        let done = interruptible(
+            study.sweep_until(&pick(&rest), &|| bar.inc(1), &STOP),
+            &bar,
+            m,
+            n,
+        )?;
+        for (&i, r) in rest.iter().zip(done) {
+            slots[i] = Some(r);
+        }
+    }
+    bar.finish_and_clear();
+    // Every slot was filled: the first and the rest cover 0..n.
+    Ok(slots.into_iter().flatten().collect())
+}
+
+/// An interrupted sweep ends the program here: say so on stderr, write nothing, exit 130
+/// (the shell's status for Ctrl-C).
+fn interruptible(
+    r: std::result::Result<Vec<StiffnessResult>, SimError>,
+    bar: &ProgressBar,
+    before: usize,
+    total: usize,
+) -> Result<Vec<StiffnessResult>> {
+    match r {
+        Err(SimError::Interrupted { done, .. }) => {
+            bar.finish_and_clear();
+            let done = before + done;
+            eprintln!("interrupted (Ctrl-C) after {done} of {total} runs: nothing was written");
+            std::process::exit(130);
+        }
+        other => Ok(other?),
+    }
 }
 
 /// A closed stdout (e.g. `| head`) is not an error worth reporting.
@@ -257,13 +365,43 @@ fn write_figures(study: &Study, ks: &[f64], swept: &[StiffnessResult], dir: &Pat
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
     let mut written = Vec::new();
     if !ks.is_empty() {
-        let traces = ks
-            .iter()
-            .map(|&k| study.evaluate_with_trace(k, 0.01).map(|(r, t)| (r.k_s, t)))
-            .collect::<std::result::Result<Vec<_>, _>>()?;
+        let runs_of = |s: &Study| -> Result<Vec<figures::TimeRun>> {
+            ks.iter()
+                .map(|&k| {
+                    s.evaluate_with_trace(k, 0.01)
+                        .map(|(r, trace)| figures::TimeRun {
+                            k_s: r.k_s,
+                            trace,
+                            a_aa: r.a_aa,
+                        })
+                })
+                .collect::<std::result::Result<Vec<_>, _>>()
+                .map_err(Into::into)
+        };
+        // The fixed-step integrators are compared with the accurate one in the zoom.
+        let reference = match study.integrator {
+            Integrator::Dopri { .. } => Vec::new(),
+            _ => runs_of(&Study {
+                integrator: Integrator::accurate(),
+                ..study.clone()
+            })?,
+        };
+        let p = &study.profile;
+        let zoom = p.first_step().map(|k| {
+            let step_s = p.stage_start_s(k);
+            let len = p.stage_s().min(8.0);
+            figures::Zoom {
+                from_s: step_s - 0.1 * len,
+                to_s: step_s + len,
+                step_s,
+            }
+        });
         let fig = figures::TimeFigure {
-            traces,
+            runs: runs_of(study)?,
+            reference,
             integrator: integrator_label(&study.integrator),
+            units: study.units.label(),
+            zoom,
         };
         for ext in ["svg", "png"] {
             let p = dir.join(format!("stiffness-time.{ext}"));
@@ -273,7 +411,23 @@ fn write_figures(study: &Study, ks: &[f64], swept: &[StiffnessResult], dir: &Pat
     }
     if swept.len() >= 2 {
         let fig = figures::SweepFigure {
-            points: swept.iter().map(|r| (r.k_s, r.a_aa, r.delay_s)).collect(),
+            points: swept
+                .iter()
+                .map(|r| figures::SweepPoint {
+                    k_s: r.k_s,
+                    a_aa: r.a_aa,
+                    delay_s: r.delay_s,
+                    status: if !r.stable {
+                        figures::RunStatus::Unstable
+                    } else if r.diverged_at_s.is_some() || !r.integrator_stable {
+                        figures::RunStatus::Diverged
+                    } else if r.fell_at_s.is_some() {
+                        figures::RunStatus::Fell
+                    } else {
+                        figures::RunStatus::Ok
+                    },
+                })
+                .collect(),
             units: study.units.label(),
             min_support: study.params.min_support_stiffness(),
             integrator: integrator_label(&study.integrator),
@@ -353,6 +507,23 @@ fn write_table(out: &mut impl Write, study: &Study, report: &Report) -> Result<(
                 ""
             )?;
         }
+        if !r.integrator_stable {
+            let limit = r
+                .step_limit_s
+                .map_or_else(String::new, |l| format!(" of {:.1} ms", 1000.0 * l));
+            let what = match r.diverged_at_s {
+                Some(t) => format!(
+                    "the integrator diverged (|theta| reached 90 deg at t = {t:.3} s): this is not a fall"
+                ),
+                None => "the integration is not to be trusted".to_string(),
+            };
+            writeln!(
+                out,
+                "{:>9}   {what}; dt = {} s is beyond the stability limit{limit} for this stiffness: use a smaller --dt or --integrator dopri",
+                "",
+                study.integrator.sample_dt()
+            )?;
+        }
         if let (Some(m), false) = (
             r.oscillatory_mode,
             matches!(study.integrator, Integrator::Dopri { .. }),
@@ -388,6 +559,8 @@ fn write_csv(out: &mut impl Write, results: &[StiffnessResult]) -> Result<()> {
         "step_velocity_mps",
         "stable",
         "fell_at_s",
+        "diverged_at_s",
+        "step_limit_s",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -409,6 +582,8 @@ fn write_csv(out: &mut impl Write, results: &[StiffnessResult]) -> Result<()> {
             o(r.step_velocity_mps),
             r.stable.to_string(),
             o(r.fell_at_s),
+            o(r.diverged_at_s),
+            o(r.step_limit_s),
         ];
         for [re, im] in &r.eigenvalues {
             row.push(re.to_string());
