@@ -354,6 +354,62 @@ fn support_reports_share_regression_and_hysteresis() {
 }
 
 #[test]
+fn support_warns_about_a_share_above_100_percent_and_refuses_forces_against_the_bend() {
+    let gauge = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/sim/gauge-example.csv");
+    let out = torso(&[
+        "design",
+        "support",
+        "--measurements",
+        gauge.to_str().unwrap(),
+        "--body-mass-kg",
+        "74.1",
+        "--r1",
+        "0.3",
+        "--r2",
+        "0.5",
+        "--alpha-deg",
+        "100",
+    ]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with("warning: ") && err.contains("pushes with 198 %"),
+        "{err}"
+    );
+    // Without the geometry the example's 64 % needs no warning.
+    let out = torso(&[
+        "design",
+        "support",
+        "--measurements",
+        gauge.to_str().unwrap(),
+        "--body-mass-kg",
+        "74.1",
+    ]);
+    assert!(out.status.success() && out.stderr.is_empty());
+
+    let dir = tempfile::tempdir().unwrap();
+    let back = write(
+        dir.path(),
+        "back.csv",
+        "angle_deg,force_n,phase\n-5,20,load\n-10,40,load\n-10,35,unload\n-5,18,unload\n",
+    );
+    let out = torso(&[
+        "design",
+        "support",
+        "--measurements",
+        back.to_str().unwrap(),
+        "--body-mass-kg",
+        "74.1",
+    ]);
+    assert!(!out.status.success() && out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("back.csv") && err.contains("needs negative forces"),
+        "{err}"
+    );
+}
+
+#[test]
 fn bad_support_csv_names_file_row_and_column_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(

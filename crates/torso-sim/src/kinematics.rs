@@ -13,6 +13,10 @@ use crate::SimError;
 use crate::error::check;
 use serde::Serialize;
 
+/// Intervals of the fine grid on which the linear fit, its worst deviation and the change of
+/// `r3` are computed (independent of the table's step).
+pub const FIT_POINTS: usize = 10_000;
+
 /// The support's geometry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mechanism {
@@ -38,9 +42,10 @@ pub struct KinematicsRow {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct KinematicsTable {
     /// Least-squares slope `d theta / d theta_b` of a line through the origin (both angles
-    /// are zero at rest).
+    /// are zero at rest), fitted on a fine grid of [`FIT_POINTS`] intervals over the whole
+    /// range, whatever the table's step.
     pub slope: f64,
-    /// Largest `|theta - slope * theta_b|`, degrees.
+    /// Largest `|theta - slope * theta_b|` on the fine grid, degrees.
     pub worst_deviation_deg: f64,
     /// Where it occurs, degrees of `theta_b`.
     pub worst_at_theta_b_deg: f64,
@@ -113,8 +118,16 @@ impl Mechanism {
             let th = self.theta(tb.to_radians())?.to_degrees();
             pts.push((tb, th, self.r3(tb.to_radians())));
         }
-        let sxy: f64 = pts.iter().map(|p| p.0 * p.1).sum();
-        let sxx: f64 = pts.iter().map(|p| p.0 * p.0).sum();
+        // The fit and its worst deviation come from a fine grid over the whole range, so that
+        // they do not change with the printed step.
+        let mut fine = Vec::with_capacity(FIT_POINTS + 1);
+        for i in 0..=FIT_POINTS {
+            let tb = max_deg * i as f64 / FIT_POINTS as f64;
+            let th = self.theta(tb.to_radians())?.to_degrees();
+            fine.push((tb, th, self.r3(tb.to_radians())));
+        }
+        let sxy: f64 = fine.iter().map(|p| p.0 * p.1).sum();
+        let sxx: f64 = fine.iter().map(|p| p.0 * p.0).sum();
         let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
         let rows: Vec<KinematicsRow> = pts
             .iter()
@@ -125,16 +138,14 @@ impl Mechanism {
                 deviation_deg: th - slope * tb,
             })
             .collect();
-        let worst = rows
-            .iter()
-            .max_by(|a, b| a.deviation_deg.abs().total_cmp(&b.deviation_deg.abs()))
-            .copied();
-        let span = rows.iter().map(|r| r.theta_deg.abs()).fold(0.0, f64::max);
-        let (r3_min, r3_max) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
-            (a.min(r.r3_m), b.max(r.r3_m))
+        let (worst_dev, worst_at) = fine.iter().fold((0.0f64, 0.0), |(w, at), p| {
+            let d = (p.1 - slope * p.0).abs();
+            if d > w { (d, p.0) } else { (w, at) }
         });
-        let (worst_dev, worst_at) =
-            worst.map_or((0.0, 0.0), |w| (w.deviation_deg.abs(), w.theta_b_deg));
+        let span = fine.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+        let (r3_min, r3_max) = fine.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+            (a.min(p.2), b.max(p.2))
+        });
         Ok(KinematicsTable {
             slope,
             worst_deviation_deg: worst_dev,
@@ -190,10 +201,51 @@ mod tests {
             .iter()
             .map(|r| (r.theta_deg - t.slope * r.theta_b_deg).abs())
             .fold(0.0, f64::max);
-        assert!((worst - t.worst_deviation_deg).abs() < 1e-12);
+        // The worst deviation is found on the fine grid: never below the table's, and here
+        // at the same place (the end of the range).
+        assert!(worst <= t.worst_deviation_deg + 1e-12);
+        assert!(
+            (worst - t.worst_deviation_deg).abs() < 1e-3,
+            "{worst} {t:?}"
+        );
         // Close to linear (the paper's claim) but not exactly.
         assert!(t.worst_deviation_relative > 0.0 && t.worst_deviation_relative < 0.1);
         assert!(t.slope > 0.0);
+    }
+
+    #[test]
+    fn the_fit_does_not_depend_on_the_printed_step() {
+        let m = Mechanism::new(0.3, 0.5, 100f64.to_radians()).unwrap();
+        let coarse = m.table(25.0, 5.0).unwrap();
+        let fine = m.table(25.0, 1.0).unwrap();
+        let odd = m.table(25.0, 0.7).unwrap();
+        assert_eq!(coarse.slope, fine.slope);
+        assert_eq!(coarse.slope, odd.slope);
+        assert_eq!(coarse.worst_deviation_deg, fine.worst_deviation_deg);
+        assert_eq!(coarse.r3_change_m, odd.r3_change_m);
+        // The fine-grid fit is the continuous least-squares slope
+        // int(tb * theta) / int(tb^2) over [0, 25] degrees, here by Simpson's rule.
+        let n = 2000;
+        let h = 25.0 / n as f64;
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..=n {
+            let tb = i as f64 * h;
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            num += w * tb * m.theta(tb.to_radians()).unwrap().to_degrees();
+            den += w * tb * tb;
+        }
+        assert!(
+            (coarse.slope - num / den).abs() < 1e-4,
+            "{} vs {}",
+            coarse.slope,
+            num / den
+        );
     }
 
     #[test]

@@ -5,6 +5,11 @@
 //!
 //! Input: CSV with a header and the columns `angle_deg,force_n,phase` (any order, more columns
 //! are ignored, `#` starts a comment line); `phase` is `load` or `unload`.
+//!
+//! Sign convention: `angle_deg` is positive for forward bending and negative for backward
+//! bending, and `force_n` (the force with which the segment resists the bend) carries the sign
+//! of the bend: positive forward, negative backward, so that it has the sign of the weight
+//! component `m g sin(theta)` it supports. One file holds one direction.
 
 use crate::SimError;
 use crate::error::check;
@@ -27,7 +32,7 @@ pub enum Phase {
 pub struct Measurement {
     /// Bending angle, degrees.
     pub angle_deg: f64,
-    /// Force, N.
+    /// Force, N, with the sign of the bend (positive forward, negative backward).
     pub force_n: f64,
     /// Phase.
     pub phase: Phase,
@@ -227,6 +232,9 @@ pub struct SupportReport {
     pub overall_share: f64,
     /// Share at each whole degree of the measured range (|angle| >= 1 degree).
     pub shares: Vec<ShareRow>,
+    /// What looks wrong without being an error, in words for the user (e.g. a share above
+    /// 100 %).
+    pub warnings: Vec<String>,
 }
 
 /// Least-squares line of `y` on `x`.
@@ -286,7 +294,8 @@ fn interpolate(b: &[(f64, f64)], x: f64) -> f64 {
 }
 
 /// The hysteresis between the two branches (trapezoid rule on a fine common grid of the
-/// piecewise-linear branches).
+/// piecewise-linear branches), for forward bending: positive when loading takes more force.
+/// [`analyse`] mirrors backward readings before calling it.
 pub fn hysteresis(ms: &[Measurement]) -> Option<Hysteresis> {
     let (l, u) = (branch(ms, Phase::Load), branch(ms, Phase::Unload));
     if l.len() < 2 || u.len() < 2 {
@@ -338,6 +347,16 @@ pub fn analyse(
         message,
     };
     let pts: Vec<(f64, f64)> = ms.iter().map(|m| (m.angle_deg, m.force_n)).collect();
+    let lo = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    let hi = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+    // Readings within a degree of upright may fall on either side (gauge noise).
+    if lo <= -1.0 && hi >= 1.0 {
+        return Err(data_err(format!(
+            "readings on both sides of upright ({lo} to {hi} degrees): measure forward bending \
+             (positive angles) and backward bending (negative angles) into separate files"
+        )));
+    }
+    let backward = lo <= -1.0;
     let reg = regression(&pts).ok_or_else(|| {
         data_err(format!(
             "need readings at two or more different angles for a regression, found {} reading(s)",
@@ -366,8 +385,41 @@ pub fn analyse(
             "all readings are at zero angle, where no support is needed".into(),
         ));
     }
-    let lo = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
-    let hi = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+    let overall_share = sfd / sdd;
+    if overall_share < 0.0 {
+        let (bend, sign) = if backward {
+            ("backward", "negative")
+        } else {
+            ("forward", "positive")
+        };
+        return Err(data_err(format!(
+            "the forces have the opposite sign to the bend (supported share {:.1} %): `force_n` \
+             carries the sign of the bend, so {bend} bending ({sign} angles) needs {sign} \
+             forces; flip the sign of `force_n`",
+            100.0 * overall_share
+        )));
+    }
+    let mut warnings = Vec::new();
+    if overall_share > 1.0 {
+        let geometry = match mechanism {
+            Some(m) => {
+                let at = if backward { lo } else { hi };
+                let torso = m.theta(at.to_radians())?.to_degrees();
+                format!(
+                    "the geometry given (--r1 --r2 --alpha-deg) turns a bend of {at:.1} degrees \
+                     into a torso angle of only {torso:.2} degrees, so little support is needed: \
+                     check that it is the support's geometry"
+                )
+            }
+            None => "check the body mass and that `force_n` is in newtons".to_string(),
+        };
+        warnings.push(format!(
+            "the segment pushes with {:.0} % of the upper body's weight component m g sin(theta): \
+             more than it takes to hold the torso, so it would push the rider back upright; \
+             {geometry}",
+            100.0 * overall_share
+        ));
+    }
     let mut shares = Vec::new();
     let mut a = lo.ceil();
     while a <= hi.floor() {
@@ -384,13 +436,32 @@ pub fn analyse(
         }
         a += 1.0;
     }
+    // Backward, forces and angles are negative: the loss is measured along the bend, on the
+    // mirrored readings, and the range is mirrored back.
+    let hysteresis = if backward {
+        let mirrored: Vec<Measurement> = ms
+            .iter()
+            .map(|m| Measurement {
+                angle_deg: -m.angle_deg,
+                force_n: -m.force_n,
+                phase: m.phase,
+            })
+            .collect();
+        hysteresis(&mirrored).map(|h| Hysteresis {
+            range_deg: [-h.range_deg[1], -h.range_deg[0]],
+            ..h
+        })
+    } else {
+        hysteresis(ms)
+    };
     Ok(SupportReport {
         measurements: ms.len(),
         upper_body_mass_kg: mass,
         regression: reg,
-        hysteresis: hysteresis(ms),
-        overall_share: sfd / sdd,
+        hysteresis,
+        overall_share,
         shares,
+        warnings,
     })
 }
 
@@ -511,6 +582,114 @@ mod tests {
         for s in &r.shares[4..] {
             assert!((s.share - 0.64).abs() < 0.02, "{s:?}");
         }
+    }
+
+    fn rider() -> Rider {
+        Rider {
+            body_mass_kg: 74.1,
+            upper_body_fraction: 0.545,
+            g_mps2: 9.81,
+        }
+    }
+
+    /// 64 % of m g sin(a) over 1..=25 degrees on the side `sign`, loading 2 N harder.
+    fn readings(sign: f64, force_sign: f64) -> Vec<Measurement> {
+        let mg = 74.1 * 0.545 * 9.81;
+        let mut ms = Vec::new();
+        for (phase, extra) in [(Phase::Load, 2.0), (Phase::Unload, 0.0)] {
+            for a in 1..=25 {
+                let a = a as f64;
+                ms.push(Measurement {
+                    angle_deg: sign * a,
+                    force_n: force_sign * (0.64 * mg * a.to_radians().sin() + extra),
+                    phase,
+                });
+            }
+        }
+        ms
+    }
+
+    #[test]
+    fn backward_bending_with_negative_forces_is_the_mirror_of_forward() {
+        let fwd = analyse(&readings(1.0, 1.0), &rider(), None, Path::new("f.csv")).unwrap();
+        let back = analyse(&readings(-1.0, -1.0), &rider(), None, Path::new("b.csv")).unwrap();
+        assert!((back.overall_share - fwd.overall_share).abs() < 1e-12);
+        let (hf, hb) = (fwd.hysteresis.unwrap(), back.hysteresis.unwrap());
+        assert!((hf.area_n_deg - 2.0 * 24.0).abs() < 1e-9, "{hf:?}");
+        assert!((hb.area_n_deg - hf.area_n_deg).abs() < 1e-9, "{hb:?}");
+        assert_eq!(hb.range_deg, [-25.0, -1.0]);
+        assert!(back.warnings.is_empty() && fwd.warnings.is_empty());
+    }
+
+    #[test]
+    fn forces_against_the_bend_are_refused_with_the_convention() {
+        for (sign, force_sign, needle) in [
+            (
+                -1.0,
+                1.0,
+                "backward bending (negative angles) needs negative forces",
+            ),
+            (
+                1.0,
+                -1.0,
+                "forward bending (positive angles) needs positive forces",
+            ),
+        ] {
+            let e = analyse(
+                &readings(sign, force_sign),
+                &rider(),
+                None,
+                Path::new("g.csv"),
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains("g.csv") && e.contains("share -64.9 %") && e.contains(needle),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn both_sides_in_one_file_are_refused() {
+        let mut ms = readings(1.0, 1.0);
+        ms.extend(readings(-1.0, -1.0));
+        let e = analyse(&ms, &rider(), None, Path::new("both.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("both sides of upright") && e.contains("separate files"),
+            "{e}"
+        );
+        // A reading a fraction of a degree on the other side is noise, not a second file.
+        let mut ms = readings(1.0, 1.0);
+        ms.push(Measurement {
+            angle_deg: -0.4,
+            force_n: -0.5,
+            phase: Phase::Load,
+        });
+        assert!(analyse(&ms, &rider(), None, Path::new("n.csv")).is_ok());
+    }
+
+    #[test]
+    fn a_share_above_100_percent_is_warned_about_naming_the_geometry() {
+        // The paper's 64 % with a geometry whose torso turns only ~0.32 degree per degree.
+        let m = Mechanism::new(0.3, 0.5, 100f64.to_radians()).unwrap();
+        let r = analyse(&readings(1.0, 1.0), &rider(), Some(&m), Path::new("g.csv")).unwrap();
+        assert!(r.overall_share > 1.9, "{}", r.overall_share);
+        assert_eq!(r.warnings.len(), 1);
+        let w = &r.warnings[0];
+        assert!(
+            w.contains("pushes with 2") && w.contains("--r1 --r2 --alpha-deg"),
+            "{w}"
+        );
+        // Without a geometry, twice the force needed points at the mass or the units.
+        let mut ms = readings(1.0, 1.0);
+        for m in &mut ms {
+            m.force_n *= 2.0;
+        }
+        let r = analyse(&ms, &rider(), None, Path::new("g.csv")).unwrap();
+        assert!(r.warnings[0].contains("newtons"), "{:?}", r.warnings);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use torso_plot::padded_range as range;
-use torso_plot::{DrawResult, FAMILY, Figure, style};
+use torso_plot::{DrawResult, FAMILY, Figure, Flow, Swatch, style};
 use torso_sim::kinematics::KinematicsTable;
 use torso_sim::support::{Measurement, Phase, SupportReport};
 
@@ -51,16 +51,17 @@ impl Figure for KinematicsFigure<'_> {
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], c1.stroke_width(1)));
         torso_plot::legend(&mut c, SeriesLabelPosition::UpperLeft)?;
 
-        let (y0, y1) = range(rows.iter().map(|r| 1000.0 * r.r3_m));
+        // r3 in metres, the table's unit.
+        let (y0, y1) = range(rows.iter().map(|r| r.r3_m));
         let mut c = ChartBuilder::on(&right)
             .caption("(b) hip-to-contact distance r3", (FAMILY, style::TITLE))
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        torso_plot::axes(&mut c, "bending angle θ_b (deg)", "r3 (mm)")?;
+        torso_plot::axes(&mut c, "bending angle θ_b (deg)", "r3 (m)")?;
         c.draw_series(LineSeries::new(
-            rows.iter().map(|r| (r.theta_b_deg, 1000.0 * r.r3_m)),
+            rows.iter().map(|r| (r.theta_b_deg, r.r3_m)),
             c0.stroke_width(2),
         ))?;
         Ok(())
@@ -77,7 +78,7 @@ pub struct SupportFigure<'a> {
 
 impl Figure for SupportFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        (900, 600)
+        (900, 640)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
@@ -86,6 +87,12 @@ impl Figure for SupportFigure<'_> {
     {
         let ms = self.measurements;
         let r = self.report;
+        // The data's own angle range: the regression is drawn over it and nowhere else.
+        let lo = ms.iter().map(|m| m.angle_deg).fold(f64::INFINITY, f64::min);
+        let hi = ms
+            .iter()
+            .map(|m| m.angle_deg)
+            .fold(f64::NEG_INFINITY, f64::max);
         let (x0, x1) = range(ms.iter().map(|m| m.angle_deg));
         let mut required: Vec<(f64, f64)> = r
             .shares
@@ -93,7 +100,7 @@ impl Figure for SupportFigure<'_> {
             .map(|s| (s.angle_deg, s.required_force_n))
             .collect();
         // No support is needed upright (the rows skip |angle| < 1 degree).
-        if x0 <= 0.0 && x1 >= 0.0 {
+        if lo <= 0.0 && hi >= 0.0 {
             required.push((0.0, 0.0));
             required.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
@@ -101,9 +108,11 @@ impl Figure for SupportFigure<'_> {
             ms.iter()
                 .map(|m| m.force_n)
                 .chain(required.iter().map(|p| p.1))
-                .chain([r.regression.at(x0), r.regression.at(x1)]),
+                .chain([r.regression.at(lo), r.regression.at(hi)]),
         );
-        let mut c = ChartBuilder::on(root)
+        let (_, h) = root.dim_in_pixel();
+        let (top, bottom) = root.split_vertically(h.saturating_sub(60));
+        let mut c = ChartBuilder::on(&top)
             .caption(
                 "Compliant segment: force against bending angle",
                 (FAMILY, style::TITLE),
@@ -114,18 +123,36 @@ impl Figure for SupportFigure<'_> {
             .build_cartesian_2d(x0..x1, y0..y1)?;
         torso_plot::axes(&mut c, "bending angle (deg)", "force (N)")?;
         let blue = style::series(0);
-        let brown = style::series(1);
+        let load_c = style::series(1);
+        let unload_c = style::series(3);
         let green = style::series(2);
+        let mut entries: Vec<(Swatch, String)> = Vec::new();
         c.draw_series(LineSeries::new(
             required.iter().copied(),
             blue.stroke_width(2),
-        ))?
-        .label(format!(
-            "body weight equivalent ({:.1} kg upper body)",
-            r.upper_body_mass_kg
-        ))
-        .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], blue.stroke_width(2)));
-        for (phase, dash) in [(Phase::Load, false), (Phase::Unload, true)] {
+        ))?;
+        entries.push((
+            Swatch::Line(blue, 2),
+            format!(
+                "body weight equivalent m g sin θ ({:.1} kg upper body)",
+                r.upper_body_mass_kg
+            ),
+        ));
+        c.draw_series(LineSeries::new(
+            [(lo, r.regression.at(lo)), (hi, r.regression.at(hi))],
+            green.stroke_width(2),
+        ))?;
+        entries.push((
+            Swatch::Line(green, 2),
+            format!(
+                "linear regression ({:.3} N/deg); supports {:.0} %",
+                r.regression.slope_n_per_deg,
+                100.0 * r.overall_share
+            ),
+        ));
+        // Loading: solid line and filled dots; unloading: dashed line and open circles, in
+        // another colour, so the two branches stay apart in print and in greyscale.
+        for phase in [Phase::Load, Phase::Unload] {
             let pts: Vec<(f64, f64)> = ms
                 .iter()
                 .filter(|m| m.phase == phase)
@@ -134,32 +161,29 @@ impl Figure for SupportFigure<'_> {
             if pts.is_empty() {
                 continue;
             }
-            let name = if dash {
-                "measurement (unload)"
-            } else {
-                "measurement (load)"
-            };
-            let s = if dash {
-                brown.mix(0.6).stroke_width(2)
-            } else {
-                brown.stroke_width(2)
-            };
-            c.draw_series(LineSeries::new(pts.iter().copied(), s))?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], s));
-            c.draw_series(pts.iter().map(|&p| Circle::new(p, 2, brown.filled())))?;
+            match phase {
+                Phase::Load => {
+                    c.draw_series(LineSeries::new(pts.iter().copied(), load_c.stroke_width(2)))?;
+                    c.draw_series(pts.iter().map(|&p| Circle::new(p, 3, load_c.filled())))?;
+                    entries.push((Swatch::Dot(load_c), "loading (bending further)".into()));
+                }
+                Phase::Unload => {
+                    c.draw_series(DashedLineSeries::new(
+                        pts.iter().copied(),
+                        8,
+                        5,
+                        unload_c.stroke_width(2),
+                    ))?;
+                    c.draw_series(
+                        pts.iter()
+                            .map(|&p| Circle::new(p, 4, unload_c.stroke_width(2))),
+                    )?;
+                    entries.push((Swatch::Ring(unload_c), "unloading (returning)".into()));
+                }
+            }
         }
-        c.draw_series(LineSeries::new(
-            [(x0, r.regression.at(x0)), (x1, r.regression.at(x1))],
-            green.stroke_width(2),
-        ))?
-        .label(format!(
-            "linear regression ({:.3} N/deg); supports {:.0} %",
-            r.regression.slope_n_per_deg,
-            100.0 * r.overall_share
-        ))
-        .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], green.stroke_width(2)));
-        torso_plot::legend(&mut c, SeriesLabelPosition::UpperLeft)?;
-        Ok(())
+        let (row1, row2) = bottom.split_vertically(28);
+        torso_plot::legend_strip(&row1, &entries[..2.min(entries.len())], Flow::Row, 80)?;
+        torso_plot::legend_strip(&row2, &entries[2.min(entries.len())..], Flow::Row, 80)
     }
 }

@@ -78,7 +78,8 @@ pub struct KinematicsArgs {
 /// Arguments of `torso design support`.
 #[derive(Args, Debug)]
 pub struct SupportArgs {
-    /// Force-gauge CSV with the columns angle_deg,force_n,phase (load or unload).
+    /// Force-gauge CSV with the columns angle_deg,force_n,phase (load or unload); angles
+    /// positive forward, negative backward, and force_n with the sign of the bend.
     #[arg(long, value_name = "FILE.csv")]
     measurements: PathBuf,
     /// The rider's body mass, kg.
@@ -176,6 +177,9 @@ fn support(a: SupportArgs) -> Result<()> {
     let mechanism = a.geometry.mechanism()?;
     let ms = read_measurements(&a.measurements)?;
     let report = analyse(&ms, &rider, mechanism.as_ref(), &a.measurements)?;
+    for w in &report.warnings {
+        eprintln!("warning: {}: {w}", a.measurements.display());
+    }
     if let Some(dir) = &a.plot {
         let fig = figures::SupportFigure {
             measurements: &ms,
