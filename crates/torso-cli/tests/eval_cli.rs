@@ -258,6 +258,70 @@ fn sus_scores_known_answer_sets() {
 }
 
 #[test]
+fn sus_summarises_each_interface_and_task_apart() {
+    let v = json(&["stats", "sus", &ex("sus.csv"), "--format", "json"]);
+    let groups: Vec<(String, String, u64, f64)> = v["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| {
+            (
+                g["interface"].as_str().unwrap().to_string(),
+                g["task"].as_str().unwrap().to_string(),
+                g["n"].as_u64().unwrap(),
+                g["mean"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    // The paper's path-task SUS means are 64.25 (torso) and 75.75 (joystick).
+    assert_eq!(
+        groups,
+        vec![
+            ("torso".into(), "path".into(), 10, 65.0),
+            ("joystick".into(), "path".into(), 10, 75.75),
+            ("torso".into(), "transfer".into(), 10, 69.5),
+            ("joystick".into(), "transfer".into(), 10, 67.25),
+        ]
+    );
+    // No mean over both interfaces and tasks together.
+    assert!(v["mean"].is_null() && v["sd"].is_null());
+    let out = torso(&["stats", "sus", &ex("sus.csv")]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!text.contains("\nall "), "{text}");
+    assert!(
+        text.contains("\ntorso / path                  65.00 ± 11.96 (mean ± SD, n = 10)\n"),
+        "{text}"
+    );
+    // The README's example file: one group, "all".
+    let out = torso(&["stats", "sus", &ex("answers.csv")]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.ends_with("all                           73.33 ± 25.17 (mean ± SD, n = 3)\n"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_example_preferences_follow_the_papers_directions() {
+    let v = json(&[
+        "stats",
+        "preference",
+        &ex("preference.csv"),
+        "--format",
+        "json",
+    ]);
+    let q = v["tasks"][0]["questions"].as_array().unwrap();
+    let torso_more: Vec<bool> = q
+        .iter()
+        .map(|q| q["counts"][0]["count"].as_u64() > q["counts"][1]["count"].as_u64())
+        .collect();
+    // Torso more often higher for natural, enjoyable, useful (q1, q2, q6) and, read literally,
+    // for the negative q4 (uncomfortable) and q5 (demanding); the joystick for safe (q3).
+    assert_eq!(torso_more, vec![true, true, false, true, true, true]);
+    assert_eq!(v["tasks"][0]["interfaces"][0], "torso");
+}
+
+#[test]
 fn preference_counts_higher_and_ties() {
     let d = tempfile::tempdir().unwrap();
     let f = write(

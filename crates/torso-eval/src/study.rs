@@ -260,7 +260,7 @@ pub fn metric_label(metric: &str) -> String {
         "CT" => "CT: completion time (s)".into(),
         "A_e" => "A_e: mean cross error (m)".into(),
         "A_e_max" => "max cross error (m)".into(),
-        "A_a_paper" => "A_a as printed, 1/(2T)·Σ (rate-dependent)".into(),
+        "A_a_paper" => "A_a as printed (m/s³ + rad/s³, rate-dependent)".into(),
         "A_a_mean" => "A_a mean (m/s² + rad/s²)/2".into(),
         "SUS" => "SUS score (0–100)".into(),
         "stop_overshoot" => "stop overshoot past the line (m)".into(),

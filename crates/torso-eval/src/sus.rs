@@ -35,14 +35,50 @@ pub struct SusRow {
     pub score: f64,
 }
 
+/// The scores of one interface and task.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SusGroup {
+    /// Interface (`None` when the file has no `interface` column).
+    pub interface: Option<String>,
+    /// Task (`None` when the file has no `task` column).
+    pub task: Option<String>,
+    /// Questionnaires in the group.
+    pub n: usize,
+    /// Mean score.
+    pub mean: f64,
+    /// Sample standard deviation (`None` for one questionnaire).
+    pub sd: Option<f64>,
+}
+
+impl SusGroup {
+    /// `interface / task`, the parts the file has, or `all` when it has neither.
+    pub fn label(&self) -> String {
+        let parts: Vec<&str> = [&self.interface, &self.task]
+            .into_iter()
+            .flatten()
+            .map(String::as_str)
+            .collect();
+        if parts.is_empty() {
+            "all".to_string()
+        } else {
+            parts.join(" / ")
+        }
+    }
+}
+
 /// Scores and their summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SusSummary {
     /// One score per row.
     pub scores: Vec<SusRow>,
-    /// Mean score.
-    pub mean: f64,
-    /// Sample standard deviation (`null` for one questionnaire).
+    /// Mean and SD per interface and task (in order of first appearance); one group of all
+    /// scores when the file has neither column.
+    pub groups: Vec<SusGroup>,
+    /// Mean score over all rows, only when they form one group (`None` when the file mixes
+    /// interfaces or tasks, whose scores must not be averaged together).
+    pub mean: Option<f64>,
+    /// Sample standard deviation over all rows, under the same condition (`None` also for
+    /// one questionnaire).
     pub sd: Option<f64>,
 }
 
@@ -85,13 +121,41 @@ pub fn load(path: &Path) -> Result<Vec<SusRow>, EvalError> {
     Ok(out)
 }
 
-/// Mean and SD of the scores.
+/// Mean and SD of the scores, per interface and task.
 pub fn summarize(scores: Vec<SusRow>) -> SusSummary {
-    let v: Vec<f64> = scores.iter().map(|s| s.score).collect();
+    let mut keys: Vec<(Option<String>, Option<String>)> = Vec::new();
+    for s in &scores {
+        let k = (s.interface.clone(), s.task.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let groups: Vec<SusGroup> = keys
+        .into_iter()
+        .map(|(interface, task)| {
+            let v: Vec<f64> = scores
+                .iter()
+                .filter(|s| s.interface == interface && s.task == task)
+                .map(|s| s.score)
+                .collect();
+            SusGroup {
+                interface,
+                task,
+                n: v.len(),
+                mean: stats::mean(&v),
+                sd: stats::sd(&v),
+            }
+        })
+        .collect();
+    let (mean, sd) = match groups.as_slice() {
+        [one] => (Some(one.mean), one.sd),
+        _ => (None, None),
+    };
     SusSummary {
-        mean: stats::mean(&v),
-        sd: stats::sd(&v),
         scores,
+        groups,
+        mean,
+        sd,
     }
 }
 
@@ -108,6 +172,47 @@ mod tests {
         assert_eq!(score(&[4, 2, 4, 2, 4, 2, 4, 2, 4, 2]), Some(75.0));
         assert_eq!(score(&[0, 3, 3, 3, 3, 3, 3, 3, 3, 3]), None);
         assert_eq!(score(&[3, 3, 3, 3, 3, 3, 3, 3, 3, 6]), None);
+    }
+
+    fn row(p: &str, i: Option<&str>, t: Option<&str>, score: f64) -> SusRow {
+        SusRow {
+            participant: p.into(),
+            interface: i.map(Into::into),
+            task: t.map(Into::into),
+            score,
+        }
+    }
+
+    #[test]
+    fn interfaces_and_tasks_are_summarised_apart() {
+        let s = summarize(vec![
+            row("P1", Some("torso"), Some("path"), 50.0),
+            row("P1", Some("joystick"), Some("path"), 90.0),
+            row("P2", Some("torso"), Some("path"), 60.0),
+            row("P2", Some("joystick"), Some("path"), 80.0),
+            row("P1", Some("torso"), Some("transfer"), 70.0),
+        ]);
+        let g: Vec<(String, usize, f64)> =
+            s.groups.iter().map(|g| (g.label(), g.n, g.mean)).collect();
+        assert_eq!(
+            g,
+            vec![
+                ("torso / path".into(), 2, 55.0),
+                ("joystick / path".into(), 2, 85.0),
+                ("torso / transfer".into(), 1, 70.0)
+            ]
+        );
+        assert_eq!(s.groups[2].sd, None);
+        // Mixed groups have no overall mean: averaging them says nothing.
+        assert_eq!((s.mean, s.sd), (None, None));
+        // One group without interface or task: "all", with the overall mean.
+        let s = summarize(vec![
+            row("P1", None, None, 50.0),
+            row("P2", None, None, 70.0),
+        ]);
+        assert_eq!(s.groups.len(), 1);
+        assert_eq!(s.groups[0].label(), "all");
+        assert_eq!(s.mean, Some(60.0));
     }
 
     #[test]

@@ -16,7 +16,8 @@ use torso_eval::wilcoxon::{self, Alternative, Method, Options, WilcoxonResult, Z
 pub enum StatsCmd {
     /// Wilcoxon signed-rank test of X against Y, paired by row (d = x - y).
     Wilcoxon(WilcoxonArgs),
-    /// Score SUS questionnaires (columns participant,q1..q10; answers 1-5).
+    /// Score SUS questionnaires (columns participant,q1..q10; answers 1-5), with the mean
+    /// and SD per interface and task.
     Sus(SusArgs),
     /// Count the experiment-specific preference questions (`participant,interface[,task],q1..qK`).
     Preference(PreferenceArgs),
@@ -315,9 +316,25 @@ fn run_sus(a: SusArgs) -> Result<()> {
                 }
                 println!("{who:<28} {:>6.1}", r.score);
             }
-            match s.sd {
-                Some(sd) => println!("{:<28} {:>6.2} ± {sd:.2} (mean ± SD)", "all", s.mean),
-                None => println!("{:<28} {:>6.2} (one questionnaire)", "all", s.mean),
+            // Interfaces and tasks are summarised apart, under a heading of their own.
+            if let Some(g) = s.groups.first().filter(|g| g.label() != "all") {
+                let heading = match (&g.interface, &g.task) {
+                    (Some(_), Some(_)) => "interface / task",
+                    (Some(_), None) => "interface",
+                    _ => "task",
+                };
+                println!("{heading:<28} {:>6}", "SUS");
+            }
+            for g in &s.groups {
+                match g.sd {
+                    Some(sd) => println!(
+                        "{:<28} {:>6.2} ± {sd:.2} (mean ± SD, n = {})",
+                        g.label(),
+                        g.mean,
+                        g.n
+                    ),
+                    None => println!("{:<28} {:>6.2} (one questionnaire)", g.label(), g.mean),
+                }
             }
         }
     }

@@ -1,7 +1,8 @@
 //! The study figure of one task, like the paper's results figure: one panel per metric with a
 //! box plot per interface (box = quartiles, line = median, whiskers = furthest values within
-//! 1.5 IQR, circles = outliers, dots = participants), and a bracket with the Wilcoxon p-value and
-//! its significance stars; and the preference counts as grouped bars.
+//! 1.5 IQR) and every participant drawn once (a dot, or an open circle when an outlier), and a
+//! bracket with the Wilcoxon p-value and its significance stars; and the preference counts as
+//! grouped bars.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -9,7 +10,7 @@ use torso_eval::preference::TaskPreference;
 use torso_eval::report::fmt_p;
 use torso_eval::stats::{BoxStats, stars};
 use torso_eval::study::{Study, metric_label};
-use torso_plot::{DrawResult, FAMILY, Figure, style};
+use torso_plot::{DrawResult, FAMILY, Figure, Flow, Swatch, style};
 
 /// One panel's data.
 struct Panel {
@@ -111,16 +112,18 @@ where
                 BLACK.stroke_width(1),
             )])?;
         }
-        chart.draw_series(
-            b.outliers
-                .iter()
-                .map(|&v| Circle::new((x, v), 5, BLACK.stroke_width(1))),
-        )?;
-        // Participants, spread deterministically across the box.
+        // Participants, spread deterministically across the box, each drawn once: a filled dot,
+        // or an open circle when the value lies beyond the whiskers (an outlier).
         let n = p.values[k].len().max(1) as f64;
+        let outlier = |v: f64| v < b.lo || v > b.hi;
         chart.draw_series(p.values[k].iter().enumerate().map(|(i, &v)| {
             let dx = (i as f64 + 0.5) / n * 1.2 * half - 0.6 * half;
-            Circle::new((x + dx, v), 3, c.filled())
+            let style = if outlier(v) {
+                BLACK.stroke_width(2)
+            } else {
+                c.filled()
+            };
+            Circle::new((x + dx, v), if outlier(v) { 4 } else { 3 }, style)
         }))?;
     }
     if let Some(pv) = p.p {
@@ -149,19 +152,41 @@ where
 
 impl Figure for StudyFigure {
     fn size(&self) -> (u32, u32) {
-        (PANEL_W * self.panels.len().max(1) as u32, 480)
+        let w = PANEL_W * self.panels.len().max(1) as u32;
+        // The legend takes a row under a wide figure, three lines under a narrow one.
+        (w, if w >= 900 { 520 } else { 566 })
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
-        let root = root.titled(&self.title, (FAMILY, style::TITLE))?;
-        let areas = root.split_evenly((1, self.panels.len().max(1)));
+        // A margin above the title keeps it clear of the top edge; a strip at the bottom says
+        // what the marks are.
+        // One row under a wide figure; under a one- or two-panel figure, one entry per line.
+        let (w, h) = root.dim_in_pixel();
+        let (flow, strip) = if w >= 900 {
+            (Flow::Row, 30)
+        } else {
+            (Flow::Column, 76)
+        };
+        let (top, bottom) = root.split_vertically(h.saturating_sub(strip));
+        let body = top
+            .margin(10, 0, 0, 0)
+            .titled(&self.title, (FAMILY, style::TITLE))?;
+        let areas = body.split_evenly((1, self.panels.len().max(1)));
         for (area, p) in areas.iter().zip(&self.panels) {
             panel(area, p)?;
         }
-        Ok(())
+        let entries = [
+            (Swatch::Dot(style::series(0)), "one participant".to_string()),
+            (Swatch::Ring(BLACK), "outlier (beyond 1.5 IQR)".to_string()),
+            (
+                Swatch::Line(BLACK, 3),
+                "median; box: quartiles; whiskers ≤ 1.5 IQR".to_string(),
+            ),
+        ];
+        torso_plot::legend_strip(&bottom, &entries, flow, 20)
     }
 }
 
@@ -198,7 +223,8 @@ where
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FAMILY, style::LABEL))
         .margin(12)
-        .x_label_area_size(40)
+        .margin_top(20)
+        .x_label_area_size(55)
         .y_label_area_size(62)
         .build_cartesian_2d(
             -0.6f64..(nq as f64 - 0.4),
@@ -218,6 +244,7 @@ where
             }
         })
         .y_label_formatter(&|y: &f64| format!("{y:.0}"))
+        .x_desc("question (q4, q5 negatively worded: a point means more agreement)")
         .y_desc("participants scoring it higher (ties: both)")
         .axis_desc_style((FAMILY, style::TICK))
         .label_style((FAMILY, style::TICK))
@@ -254,5 +281,64 @@ impl Figure for PreferenceFigure {
             preference_panel(area, t)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+    use torso_eval::study::{MetricRow, build};
+    use torso_eval::wilcoxon::Options;
+
+    fn rows() -> Vec<MetricRow> {
+        // Ten riders; torso rider P10 is far out (an outlier), joystick values are ordinary.
+        let torso = [
+            120.0, 121.0, 122.0, 122.5, 123.0, 123.5, 124.0, 124.5, 125.0, 160.0,
+        ];
+        let joystick = [
+            110.0, 111.0, 112.0, 113.0, 114.0, 115.0, 116.0, 117.0, 118.0, 119.0,
+        ];
+        let mut out = Vec::new();
+        for (interface, values) in [("torso", torso), ("joystick", joystick)] {
+            for (i, v) in values.into_iter().enumerate() {
+                out.push(MetricRow {
+                    participant: format!("P{i:02}"),
+                    interface: interface.into(),
+                    task: "path".into(),
+                    metric: "CT".into(),
+                    value: v,
+                    file: PathBuf::from("m.csv"),
+                    row: out.len(),
+                    line: out.len() as u64 + 2,
+                });
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn every_participant_is_drawn_once_and_outliers_are_open_circles() {
+        let study = build(&rows(), Options::default()).unwrap();
+        let b = &study.comparisons[0].groups[0].boxplot;
+        assert_eq!(b.outliers, vec![160.0]);
+        let dir = tempfile::tempdir().unwrap();
+        let svg = dir.path().join("path.svg");
+        torso_plot::save(&StudyFigure::new("path", &study), &svg).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        // 20 participants, plus the legend's dot and ring: no second mark per outlier.
+        assert_eq!(text.matches("<circle").count(), 22, "{text}");
+        // The outlier is the one open circle among the data (the legend's ring is the other).
+        let open = text
+            .matches("<circle")
+            .zip(text.split("<circle").skip(1))
+            .filter(|(_, rest)| {
+                rest.split('>')
+                    .next()
+                    .is_some_and(|c| c.contains("fill=\"none\""))
+            })
+            .count();
+        assert_eq!(open, 2, "{text}");
+        assert!(text.contains("CT: completion time (s)"));
     }
 }
