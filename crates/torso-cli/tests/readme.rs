@@ -108,7 +108,7 @@ fn line_matches(pattern: &str, text: &str) -> bool {
 fn output_matches(expected: &[String], actual: &[&str]) -> bool {
     match expected.split_first() {
         None => actual.is_empty(),
-        Some((first, rest)) if first == "..." => {
+        Some((first, rest)) if first.trim() == "..." => {
             (0..=actual.len()).any(|skip| output_matches(rest, &actual[skip..]))
         }
         Some((first, rest)) => actual
