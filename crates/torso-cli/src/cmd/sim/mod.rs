@@ -64,7 +64,8 @@ pub struct StiffnessArgs {
     /// Spring stiffness k_s in N/m (repeatable). Default: 2000 and 3000 unless --sweep is given.
     #[arg(long = "ks", value_name = "N_PER_M")]
     ks: Vec<f64>,
-    /// A sweep of stiffnesses FROM:TO:STEP in N/m (TO included), run on all cores.
+    /// A sweep of stiffnesses FROM:TO:STEP in N/m (TO included), run on all cores; says the
+    /// run count and the expected time on stderr, and Ctrl-C stops it (nothing written).
     #[arg(long, value_name = "FROM:TO:STEP")]
     sweep: Option<String>,
     /// Integrator.
