@@ -129,7 +129,7 @@ pub fn run(
     let mut fallen_at: Option<f64> = None;
     let mut cal_attempts = 0;
     let mut last_cue = CuePhase::Idle;
-    'legs: for (li, (label, mut leg)) in plan.legs.into_iter().enumerate() {
+    for (li, (label, mut leg)) in plan.legs.into_iter().enumerate() {
         let start = t;
         let mut finish = None;
         let mut stop_error = None;
@@ -155,7 +155,7 @@ pub fn run(
             guide.s = 0.0;
         }
         let leg_limit = t + timeout;
-        loop {
+        let abandoned = loop {
             let why = if t > leg_limit || t > timeout * 3.0 {
                 Some(format!("{label}: not done after {:.0} s", t - start))
             } else {
@@ -163,18 +163,8 @@ pub fn run(
                     .filter(|at| t - at > 3.0)
                     .map(|at| format!("the rider fell at t = {at:.2} s"))
             };
-            if let Some(why) = why {
-                out.abandoned = Some(why);
-                out.legs.push(LegRecord {
-                    label,
-                    start,
-                    end: t,
-                    finish,
-                    stop_error,
-                    moved_m: moved,
-                    still,
-                });
-                break 'legs;
+            if why.is_some() {
+                break why;
             }
             if let Some(f) = faults.fall_at_s
                 && t >= f
@@ -327,7 +317,7 @@ pub fn run(
                 Leg::Place { .. } => done = true,
             }
             if done {
-                break;
+                break None;
             }
             // Faults: wait, then reset; after a fall, nothing.
             if torso && matches!(state, Some(State::Fault | State::Estop)) {
@@ -508,7 +498,7 @@ pub fn run(
             }
             step += 1;
             t = step as f64 * dt;
-        }
+        };
         out.legs.push(LegRecord {
             label,
             start,
@@ -518,6 +508,10 @@ pub fn run(
             moved_m: moved,
             still,
         });
+        if abandoned.is_some() {
+            out.abandoned = abandoned;
+            break;
+        }
     }
     out
 }
