@@ -52,7 +52,15 @@ fn same_seed_same_bytes_different_seed_differs() {
         "--riders", "2", "--task", "stop", "--format", "json", "--seed", "3",
     ];
     let a = ride(&d.path().join("a"), &args);
-    let b = ride(&d.path().join("b"), &args);
+    // One thread instead of all cores: the same bytes.
+    let o = d.path().join("b").to_string_lossy().into_owned();
+    let mut one = vec!["ride", "--out", o.as_str(), "--figures", "none"];
+    one.extend_from_slice(&args);
+    let b = Command::new(env!("CARGO_BIN_EXE_torso"))
+        .args(&one)
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .expect("run torso");
     assert!(a.status.success(), "{}", text(&a.stderr));
     assert_eq!(a.stdout, b.stdout);
     let fa = files(&d.path().join("a"));
