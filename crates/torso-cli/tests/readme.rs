@@ -24,57 +24,31 @@ struct Example {
 fn examples(readme: &str) -> Vec<Example> {
     let mut out: Vec<Example> = Vec::new();
     let mut in_console = false;
-    let mut pending: Option<(usize, String)> = None;
+    // The last command still continues on the next line (a trailing `\`).
+    let mut continues = false;
     for (i, raw) in readme.lines().enumerate() {
         let line = raw.trim_end();
         if let Some(info) = line.strip_prefix("```") {
-            if in_console {
-                in_console = false;
-                if let Some((l, c)) = pending.take() {
-                    out.push(Example {
-                        line: l,
-                        command: c,
-                        expected: Vec::new(),
-                    });
-                }
-            } else {
-                in_console = info.trim() == "console";
-            }
+            in_console = !in_console && info.trim() == "console";
+            continues = false;
             continue;
         }
         if !in_console {
             continue;
         }
-        if let Some((l, c)) = &mut pending
-            && c.ends_with('\\')
-        {
-            c.pop();
-            c.push_str(line);
-            let _ = l;
-            continue;
-        }
-        if let Some(cmd) = line.strip_prefix("$ ") {
-            if let Some((l, c)) = pending.take() {
-                out.push(Example {
-                    line: l,
-                    command: c,
-                    expected: Vec::new(),
-                });
-            }
-            pending = Some((i + 1, cmd.to_string()));
-            continue;
-        }
-        match (&pending, out.last_mut()) {
-            (Some((l, c)), _) => {
-                out.push(Example {
-                    line: *l,
-                    command: c.clone(),
-                    expected: vec![line.to_string()],
-                });
-                pending = None;
-            }
-            (None, Some(last)) => last.expected.push(line.to_string()),
-            (None, None) => {}
+        if continues && let Some(last) = out.last_mut() {
+            last.command.pop();
+            last.command.push_str(line);
+            continues = line.ends_with('\\');
+        } else if let Some(cmd) = line.strip_prefix("$ ") {
+            out.push(Example {
+                line: i + 1,
+                command: cmd.to_string(),
+                expected: Vec::new(),
+            });
+            continues = cmd.ends_with('\\');
+        } else if let Some(last) = out.last_mut() {
+            last.expected.push(line.to_string());
         }
     }
     out

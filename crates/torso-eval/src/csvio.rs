@@ -276,7 +276,7 @@ impl Table {
 
 /// The line a record starts on. The csv reader gives the position where it began looking for
 /// the record, before the blank and comment lines it skipped: count those too.
-fn record_line(bytes: &[u8], pos: &csv::Position) -> u64 {
+pub fn record_line(bytes: &[u8], pos: &csv::Position) -> u64 {
     let mut line = pos.line();
     let mut at = usize::try_from(pos.byte()).unwrap_or(usize::MAX);
     while let Some(rest) = bytes.get(at..) {

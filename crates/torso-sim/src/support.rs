@@ -50,26 +50,6 @@ pub fn read_measurements(path: &Path) -> Result<Vec<Measurement>, SimError> {
     parse_measurements(file, path)
 }
 
-/// The line a record starts on. The csv reader gives the position where it began looking for
-/// the record, before the blank and comment lines it skipped: count those too.
-fn record_line(bytes: &[u8], pos: &csv::Position) -> u64 {
-    let mut line = pos.line();
-    let mut at = usize::try_from(pos.byte()).unwrap_or(usize::MAX);
-    while let Some(rest) = bytes.get(at..) {
-        let Some(end) = rest.iter().position(|&b| b == b'\n') else {
-            break;
-        };
-        let text = &rest[..end];
-        let text = text.strip_suffix(b"\r").unwrap_or(text);
-        if !(text.is_empty() || text.starts_with(b"#")) {
-            break;
-        }
-        at += end + 1;
-        line += 1;
-    }
-    line
-}
-
 /// Parses measurements from `reader`; `path` names the source in errors.
 pub fn parse_measurements(
     mut reader: impl std::io::Read,
@@ -121,7 +101,9 @@ pub fn parse_measurements(
     for (i, rec) in rdr.records().enumerate() {
         let row = i as u64 + 1;
         let rec = rec.map_err(io_err)?;
-        let line = rec.position().map_or(0, |p| record_line(&bytes, p));
+        let line = rec
+            .position()
+            .map_or(0, |p| torso_eval::csvio::record_line(&bytes, p));
         if rec.len() != headers.len() {
             return Err(SimError::Data {
                 path: path.to_path_buf(),

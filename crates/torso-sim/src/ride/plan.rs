@@ -91,13 +91,7 @@ pub(crate) fn plan(world: &World, device: &Device, spec: &SessionSpec, calibrate
                             carrying: (0.0, 0.0),
                         },
                     ));
-                    legs.push((
-                        "place".into(),
-                        Leg::Place {
-                            pose: (0.0, 0.0, 0.0),
-                        },
-                    ));
-                    legs.push(("arm".into(), Leg::Arm));
+                    back_to_start(&mut legs);
                 }
                 legs.push((
                     label.into(),
@@ -114,13 +108,7 @@ pub(crate) fn plan(world: &World, device: &Device, spec: &SessionSpec, calibrate
             let line = k.stop_line_m;
             for trial in 1..=k.stop_trials {
                 if trial > 1 {
-                    legs.push((
-                        "place".into(),
-                        Leg::Place {
-                            pose: (0.0, 0.0, 0.0),
-                        },
-                    ));
-                    legs.push(("arm".into(), Leg::Arm));
+                    back_to_start(&mut legs);
                 }
                 legs.push((
                     format!("stop{trial}"),
@@ -190,6 +178,17 @@ pub(crate) fn plan(world: &World, device: &Device, spec: &SessionSpec, calibrate
         }
     }
     Plan { legs, reference }
+}
+
+/// The experimenter puts the device back at the start; the rider arms again.
+fn back_to_start(legs: &mut Vec<(String, Leg)>) {
+    legs.push((
+        "place".into(),
+        Leg::Place {
+            pose: (0.0, 0.0, 0.0),
+        },
+    ));
+    legs.push(("arm".into(), Leg::Arm));
 }
 
 /// The heights under the front and rear axles when the leg follows a path with tiles.

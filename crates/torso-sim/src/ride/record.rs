@@ -133,3 +133,21 @@ pub struct Session {
     /// The reference path of the path task (start to finish).
     pub reference: Vec<(f64, f64)>,
 }
+
+impl Session {
+    /// The path sets that crossed the finish line: `(label, start, finish)`, the window of
+    /// `CT`, `A_e` and `A_a`.
+    pub fn path_sets(&self) -> Vec<(&str, f64, f64)> {
+        self.legs
+            .iter()
+            .filter_map(|l| l.finish.map(|f| (l.label.as_str(), l.start, f)))
+            .collect()
+    }
+
+    /// The recorded steps from `start` to `end` (s), both included.
+    pub fn rows_between(&self, start: f64, end: f64) -> impl Iterator<Item = &Row> + Clone {
+        self.rows
+            .iter()
+            .filter(move |r| r.t >= start - 1e-9 && r.t <= end + 1e-9)
+    }
+}

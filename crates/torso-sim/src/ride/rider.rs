@@ -109,6 +109,17 @@ impl Traits {
     }
 }
 
+/// How far ahead in time a rider reads the plan to make up for their own delay and lag,
+/// learned in practice: the visuomotor delay (joystick), or the delay plus the trunk's lag
+/// (torso), scaled by the rider's time factor.
+pub fn anticipation_s(world: &World, traits: &Traits, interface: Interface) -> f64 {
+    let own = match interface {
+        Interface::Joystick => world.joystick_rider.delay_s,
+        Interface::Torso => world.torso_rider.delay_s + world.torso_rider.trunk_tau_s,
+    };
+    own * traits.tau
+}
+
 /// Within this distance of the point where they mean to stop, riders consider themselves
 /// there and ask for nothing more (no creeping the last centimetres).
 pub const STOP_TOLERANCE_M: f64 = 0.05;
@@ -184,12 +195,7 @@ impl Guide {
                 world.rider.perception_sd_m * traits.noise,
                 world.rider.perception_tau_s,
             ),
-            anticipation_s: match interface {
-                Interface::Joystick => world.joystick_rider.delay_s * traits.tau,
-                Interface::Torso => {
-                    (world.torso_rider.delay_s + world.torso_rider.trunk_tau_s) * traits.tau
-                }
-            },
+            anticipation_s: anticipation_s(world, traits, interface),
         }
     }
 

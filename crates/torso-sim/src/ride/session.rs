@@ -6,7 +6,7 @@
 use super::params::World;
 use super::plan::{Leg, on_tiles, plan, tile_heights};
 pub use super::record::{LegRecord, Row, SafetyStop, Session, SessionSpec, Task};
-use super::rider::{Hand, Interface, InternalModel, Posture, Trunk};
+use super::rider::{Hand, Interface, InternalModel, Posture, Trunk, anticipation_s};
 use super::rng::Rng;
 use super::sensors::{FsrArray, ImuLink, quat_rpy};
 use super::vehicle::Vehicle;
@@ -48,22 +48,20 @@ pub fn run(
     let h = dt / SUB as f64;
     let tr = &spec.traits;
     let iface = spec.interface;
-    let tag = [tr.id.as_str(), iface.name(), spec.task.name()];
-    let mut rng = Rng::new(spec.seed, &[&["session"][..], &tag[..]].concat());
+    // One noise stream per purpose, for this rider, interface and task.
+    let stream = |purpose: &str| {
+        Rng::new(
+            spec.seed,
+            &[purpose, tr.id.as_str(), iface.name(), spec.task.name()],
+        )
+    };
+    let mut rng = stream("session");
     let mut parts = Rng::new(spec.seed, &["fsr-parts", &tr.id]);
     let n = device.fsr_count();
     let mut fsr = FsrArray::new(&world.fsr, device.divider, &device.locations, &mut parts);
     let faults = &world.faults;
-    let mut bar_link = ImuLink::new(
-        &world.imu,
-        Rng::new(spec.seed, &[&["bar"][..], &tag[..]].concat()),
-        faults.bar_imu_dropout_at_s,
-    );
-    let mut base_link = ImuLink::new(
-        &world.imu,
-        Rng::new(spec.seed, &[&["base"][..], &tag[..]].concat()),
-        None,
-    );
+    let mut bar_link = ImuLink::new(&world.imu, stream("bar"), faults.bar_imu_dropout_at_s);
+    let mut base_link = ImuLink::new(&world.imu, stream("base"), None);
     let torso = iface == Interface::Torso;
     let calibrate = torso && profile.is_none() && !faults.skip_calibration;
     let plan = plan(world, device, spec, calibrate);
@@ -83,10 +81,7 @@ pub fn run(
         .map(|b| (b * tr.bend).min(fst_deg - 4.0).to_radians())
         .collect();
     let margin = world.torso_rider.full_speed_margin_deg.to_radians();
-    let anticipation = match iface {
-        Interface::Joystick => world.joystick_rider.delay_s * tr.tau,
-        Interface::Torso => (world.torso_rider.delay_s + world.torso_rider.trunk_tau_s) * tr.tau,
-    };
+    let anticipation = anticipation_s(world, tr, iface);
     let belief = |p: Option<ProfileFile>| {
         let file = p.unwrap_or_else(|| ProfileFile::neutral(n));
         let valid = file

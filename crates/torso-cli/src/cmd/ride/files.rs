@@ -146,9 +146,9 @@ pub fn write_session(out: &Path, s: &Session, device: &Device) -> Result<()> {
     // Track and odometry: per path set from its start to the finish line (the window of CT,
     // A_e and A_a), for the other tasks the whole session.
     let windows: Vec<(String, f64, f64)> = if s.spec.task == Task::Path {
-        s.legs
-            .iter()
-            .filter_map(|l| l.finish.map(|f| (format!("{}-", l.label), l.start, f)))
+        s.path_sets()
+            .into_iter()
+            .map(|(label, a, b)| (format!("{label}-"), a, b))
             .collect()
     } else {
         vec![(String::new(), f64::NEG_INFINITY, f64::INFINITY)]
@@ -156,7 +156,7 @@ pub fn write_session(out: &Path, s: &Session, device: &Device) -> Result<()> {
     for (prefix, a, b) in windows {
         let mut track = String::from("t,x,y\n");
         let mut odom = String::from("t,v,w\n");
-        for r in s.rows.iter().filter(|r| r.t >= a - 1e-9 && r.t <= b + 1e-9) {
+        for r in s.rows_between(a, b) {
             let _ = writeln!(track, "{},{},{}", r.t, r.x, r.y);
             let _ = writeln!(odom, "{},{},{}", r.t, r.v, r.w);
         }

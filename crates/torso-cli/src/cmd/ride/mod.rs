@@ -248,7 +248,7 @@ pub fn run(a: RideArgs) -> Result<()> {
     )?;
     let runs = files::write_runs(&out, &metrics)?;
     files::write_metrics(&out, &runs, &metrics)?;
-    let report = summary::Report::build(&metrics)?;
+    let report = summary::Report::build(&metrics);
     files::write_text(&out.join("summary.json"), &report.json().to_string())?;
     let mut figs = Vec::new();
     if a.figures != FigureFormat::None {
@@ -308,7 +308,7 @@ fn compare_smoothing(
             bail!("smoothing {name}: the ideal rider's step never produced a command");
         };
         let metrics = simulate(world, &d, profile, specs, name, &|_| Ok(()))?;
-        let report = summary::Report::build(&metrics)?;
+        let report = summary::Report::build(&metrics);
         lines.push_str(&format!(
             "smoothing {name:5} command delay {:.3} s (filter alone {:.3} s)\n{}",
             delay.command_s,

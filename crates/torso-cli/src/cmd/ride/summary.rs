@@ -44,14 +44,14 @@ impl SessionMetrics {
     pub fn of(s: &Session) -> Result<SessionMetrics> {
         let complete = s.abandoned.is_none();
         let path_sets: Vec<(String, f64, f64)> = s
-            .legs
-            .iter()
-            .filter_map(|l| l.finish.map(|f| (l.label.clone(), l.start, f)))
+            .path_sets()
+            .into_iter()
+            .map(|(label, a, b)| (label.to_string(), a, b))
             .collect();
         let mut path_values = Vec::new();
         let reference: Vec<Point> = s.reference.iter().map(|&(x, y)| Point { x, y }).collect();
         for (label, a, b) in &path_sets {
-            let rows = s.rows.iter().filter(|r| r.t >= a - 1e-9 && r.t <= b + 1e-9);
+            let rows = s.rows_between(*a, *b);
             let track: Vec<TrackSample> = rows
                 .clone()
                 .map(|r| TrackSample {
@@ -178,7 +178,7 @@ fn mean_sd(v: &[f64]) -> Value {
 
 impl Report {
     /// Builds the report from the session metrics.
-    pub fn build(sessions: &[SessionMetrics]) -> Result<Report> {
+    pub fn build(sessions: &[SessionMetrics]) -> Report {
         let mut values: BTreeMap<&'static str, BTreeMap<String, BTreeMap<String, f64>>> =
             BTreeMap::new();
         let mut counts = BTreeMap::new();
@@ -205,11 +205,11 @@ impl Report {
                     .insert(s.rider.clone(), v);
             }
         }
-        Ok(Report {
+        Report {
             values,
             counts,
             riders: riders.into_iter().map(|(k, v)| (k, v.len())).collect(),
-        })
+        }
     }
 
     fn column(&self, iface: &str, metric: &str) -> Vec<f64> {
