@@ -1,0 +1,1 @@
+//! The AD/DA board, drive output, watchdog and GPIO lines.

@@ -1,0 +1,1 @@
+//! LPBUS for the LPMS-B2 IMUs: codec, serial transport, emulator.
