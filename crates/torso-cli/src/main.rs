@@ -34,6 +34,8 @@ enum Command {
     Replay(cmd::replay::ReplayArgs),
     /// Closed-loop simulation: simulated riders drive the paper's tasks, torso vs joystick.
     Ride(cmd::ride::RideArgs),
+    /// The device runtime: the real-time loop on the simulated, emulated or real device.
+    Run(cmd::run::RunArgs),
     /// Simulations: the human-robot coupling (stiffness selection).
     #[command(subcommand)]
     Sim(cmd::sim::SimCmd),
@@ -91,6 +93,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => cmd::bench::run(a),
         Command::Replay(a) => cmd::replay::run_replay(a),
         Command::Ride(a) => cmd::ride::run(a),
+        Command::Run(a) => cmd::run::run(a),
         Command::Sim(c) => cmd::sim::run(c),
         Command::Design(c) => cmd::design::run(c),
         Command::Eval(c) => cmd::eval::run(c),

@@ -158,6 +158,25 @@ pub fn load_config(path: Option<&Path>) -> Result<LoadedConfig, FileError> {
     })
 }
 
+/// A device configuration from TOML text (a log's copy); `label` names it in errors.
+pub fn config_from_text(label: &Path, text: &str) -> Result<LoadedConfig, FileError> {
+    let file: DeviceConfig = parse(label, text)?;
+    let device = file.validate().map_err(|source| FileError::Invalid {
+        path: label.to_path_buf(),
+        source,
+    })?;
+    Ok(LoadedConfig {
+        file,
+        device,
+        path: Some(label.to_path_buf()),
+    })
+}
+
+/// A rider profile from TOML text (a log's copy), not yet validated; `label` names it in errors.
+pub fn profile_from_text(label: &Path, text: &str) -> Result<ProfileFile, FileError> {
+    parse(label, text)
+}
+
 /// Reads a rider profile file without validating it (see [`load_profile`]).
 pub fn read_profile_file(path: &Path) -> Result<ProfileFile, FileError> {
     parse(path, &read(path)?)
@@ -183,6 +202,16 @@ pub fn load_profile(path: Option<&Path>, device: &Device) -> Result<Profile, Fil
 /// rename). An existing file at `path` is replaced only once the new one is complete.
 pub fn save_profile(path: &Path, profile: &ProfileFile) -> Result<(), FileError> {
     stage_profile(path, profile)?.commit()
+}
+
+/// A profile as TOML text (what a log records).
+pub fn profile_toml(profile: &ProfileFile) -> String {
+    toml::to_string(profile).unwrap_or_else(|e| format!("# not representable as TOML: {e}\n"))
+}
+
+/// A device configuration as TOML text, every key filled in (what a log records).
+pub fn config_toml(config: &torso_core::config::DeviceConfig) -> String {
+    toml::to_string(config).unwrap_or_else(|e| format!("# not representable as TOML: {e}\n"))
 }
 
 /// [`save_profile`] up to the rename: the profile is written to a temporary file beside `path`

@@ -8,10 +8,13 @@
 
 pub mod files;
 pub mod frames;
+pub mod log;
 pub mod replay;
+pub mod rt;
 pub mod templates;
 
 pub use files::{
-    FileError, LoadedConfig, Staged, check_output, load_config, load_profile, plain_type_names,
-    read_profile_file, save_profile, stage_profile, write_atomically,
+    FileError, LoadedConfig, Staged, check_output, config_from_text, load_config, load_profile,
+    plain_type_names, profile_from_text, read_profile_file, save_profile, stage_profile,
+    write_atomically,
 };

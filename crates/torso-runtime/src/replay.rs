@@ -5,7 +5,7 @@
 //! input has been read and replayed, so a malformed row leaves any existing output untouched.
 
 use crate::files::{FileError, write_atomically};
-use crate::frames::{FrameError, FrameReader};
+use crate::frames::{Frame, FrameError, FrameReader};
 use std::fmt::{self, Write as _};
 use std::path::Path;
 use torso_core::config::{ConfigError, Device};
@@ -84,6 +84,8 @@ pub struct ReplaySummary {
     pub calibrated_profile: Option<ProfileFile>,
     /// The output text (CSV with [`OUTPUT_HEADER`]).
     pub csv: String,
+    /// The command `(v, w)` of every step, in order.
+    pub commands: Vec<(f64, f64)>,
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -114,8 +116,25 @@ pub fn run(
     profile: Option<&ProfileFile>,
     input: &Path,
 ) -> Result<ReplaySummary, ReplayError> {
-    let mut c = Controller::new(device.clone(), profile)?;
     let reader = FrameReader::open(input, device.fsr_count())?;
+    let summary = run_frames(device, profile, reader)?;
+    if summary.rows == 0 {
+        return Err(FrameError::NoFrames {
+            path: input.to_path_buf(),
+        }
+        .into());
+    }
+    Ok(summary)
+}
+
+/// Replays `frames` (from any reader) through a controller for `device` starting from
+/// `profile`; stops at the first frame error.
+pub fn run_frames<E: Into<ReplayError>>(
+    device: &Device,
+    profile: Option<&ProfileFile>,
+    frames: impl IntoIterator<Item = Result<Frame, E>>,
+) -> Result<ReplaySummary, ReplayError> {
+    let mut c = Controller::new(device.clone(), profile)?;
     let mut csv = String::with_capacity(1 << 16);
     csv.push_str(OUTPUT_HEADER);
     csv.push('\n');
@@ -124,8 +143,9 @@ pub fn run(
     let mut previous = State::Disarmed;
     let mut rows = 0;
     let mut calibrated = false;
-    for frame in reader {
-        let f = frame?;
+    let mut commands = Vec::new();
+    for frame in frames {
+        let f = frame.map_err(Into::into)?;
         rows += 1;
         let o = c.step(&f.inputs(), f.t);
         if let Some(e) = &o.event {
@@ -151,12 +171,7 @@ pub fn run(
         }
         previous = o.state;
         write_row(&mut csv, f.t, &o);
-    }
-    if rows == 0 {
-        return Err(FrameError::NoFrames {
-            path: input.to_path_buf(),
-        }
-        .into());
+        commands.push((o.v, o.w));
     }
     Ok(ReplaySummary {
         rows,
@@ -164,6 +179,7 @@ pub fn run(
         latches,
         calibrated_profile: if calibrated { c.profile() } else { None },
         csv,
+        commands,
     })
 }
 

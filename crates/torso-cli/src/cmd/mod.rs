@@ -7,6 +7,8 @@ pub mod eval;
 pub mod map;
 pub mod plot;
 pub mod replay;
+pub mod replay_log;
 pub mod ride;
+pub mod run;
 pub mod sim;
 pub mod stats;

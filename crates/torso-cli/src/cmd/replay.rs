@@ -1,6 +1,8 @@
-//! `torso replay`: runs the real controller over a recorded frame stream (CSV) with the
-//! stream's own timestamps and writes every step's command and internals as CSV. Deterministic:
-//! the same input gives byte-identical output.
+//! `torso replay`: runs the real controller over a recorded frame stream (CSV) or an MCAP log
+//! of `torso run` with the recording's own timestamps and writes every step's command and
+//! internals as CSV. Deterministic: the same input gives byte-identical output. A log replayed
+//! with its own configuration and profile reproduces the logged commands bit for bit, and the
+//! command checks that it does.
 
 use anyhow::{Result, anyhow, bail};
 use clap::Args;
@@ -14,31 +16,59 @@ use torso_runtime::{Staged, check_output, load_config, read_profile_file, stage_
 pub struct ReplayArgs {
     /// Device configuration (torso.toml); the built-in defaults when omitted.
     #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
+    pub(crate) config: Option<PathBuf>,
     /// Rider profile to start with; without it the device starts uncalibrated (no motion until
     /// a calibration in the stream succeeds).
     #[arg(long, value_name = "FILE")]
-    profile: Option<PathBuf>,
-    /// Recorded frames (CSV: t, fsr1..fsrN, bar_q*, base_q*, button, estop, reset).
-    #[arg(long, value_name = "FRAMES.csv")]
-    input: PathBuf,
-    /// Where to write the outputs (CSV: t,state,v,w,v_raw,w_raw,theta_b_deg,delta,p,fault).
+    pub(crate) profile: Option<PathBuf>,
+    /// Recorded frames (CSV: t, fsr1..fsrN, bar_q*, base_q*, button, estop, reset), or an
+    /// MCAP log of `torso run` (its config and profile are used unless --config/--profile).
+    #[arg(long, value_name = "FRAMES.csv|LOG.mcap")]
+    pub(crate) input: PathBuf,
+    /// Where to write the outputs (CSV: t,state,v,w,v_raw,w_raw,theta_b_deg,delta,p,fault);
+    /// required for CSV input, optional for a log (without it only the check is printed).
     #[arg(long, value_name = "OUT.csv")]
-    output: PathBuf,
+    pub(crate) output: Option<PathBuf>,
     /// Save the profile a calibration in the stream produced.
     #[arg(long, value_name = "FILE")]
-    save_profile: Option<PathBuf>,
+    pub(crate) save_profile: Option<PathBuf>,
+}
+
+fn is_mcap(path: &std::path::Path) -> bool {
+    let ext = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    let magic = std::fs::File::open(path)
+        .and_then(|mut f| {
+            let mut b = [0u8; 8];
+            std::io::Read::read_exact(&mut f, &mut b).map(|_| b)
+        })
+        .is_ok_and(|b| b[..] == mcap_magic());
+    ext || magic
+}
+
+fn mcap_magic() -> [u8; 8] {
+    [0x89, b'M', b'C', b'A', b'P', 0x30, b'\r', b'\n']
 }
 
 /// Runs `torso replay`.
 pub fn run_replay(a: ReplayArgs) -> Result<()> {
+    if is_mcap(&a.input) {
+        return super::replay_log::run(a);
+    }
+    let Some(output) = a.output.clone() else {
+        bail!(
+            "--output OUT.csv is required to replay {} (frames CSV); only an MCAP log can be checked without it",
+            a.input.display()
+        );
+    };
     let cfg = load_config(a.config.as_deref())?;
     let profile = a.profile.as_deref().map(read_profile_file).transpose()?;
     // Check every output before replaying (and so before writing any).
-    check_output(&a.output)?;
+    check_output(&output)?;
     if let Some(path) = &a.save_profile {
         check_output(path)?;
-        if path == &a.output {
+        if path == &output {
             bail!(
                 "--output and --save-profile are both {}: give them different files",
                 path.display()
@@ -89,16 +119,16 @@ pub fn run_replay(a: ReplayArgs) -> Result<()> {
         None => None,
     };
     // Write every output to a temporary file first; put them in place only when all are written.
-    let output = Staged::write(&a.output, summary.csv.as_bytes())?;
+    let staged = Staged::write(&output, summary.csv.as_bytes())?;
     let saved = to_save
         .map(|(path, p)| stage_profile(path, &p).map(|s| (path, s)))
         .transpose()?;
-    output.commit()?;
+    staged.commit()?;
     let faults = summary.latches.len();
     eprintln!(
         "replayed {} rows into {}{}",
         summary.rows,
-        a.output.display(),
+        output.display(),
         match faults {
             0 => String::new(),
             1 => " (1 fault or e-stop latched, see above)".into(),

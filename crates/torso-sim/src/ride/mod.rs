@@ -25,4 +25,4 @@ pub mod vehicle;
 
 pub use params::World;
 pub use rider::{Interface, Traits};
-pub use session::{Session, SessionSpec, Task, run};
+pub use session::{Brain, Session, SessionSpec, Task, run, run_with};

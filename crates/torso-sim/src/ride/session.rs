@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 use torso_core::bend::Quat;
 use torso_core::calibration::CuePhase;
 use torso_core::config::Device;
-use torso_core::controller::{CalibrationEvent, CalibrationKind, Controller, Inputs};
+use torso_core::controller::{CalibrationEvent, CalibrationKind, Controller, Inputs, Output};
 use torso_core::profile::ProfileFile;
 use torso_core::supervisor::State;
 
@@ -36,12 +36,58 @@ fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(2.0 * PI) - PI
 }
 
+/// What turns the rider's sensors into a command: the controller itself here, or a device
+/// runtime that steps the same `Controller::step` on its own clock (and, with emulated
+/// hardware, through the real drivers) and hands back what the rider perceives.
+pub trait Brain {
+    /// One control step: the sensor inputs of this step, at session time `t`.
+    fn step(&mut self, inputs: &Inputs, t: f64) -> Output;
+    /// The profile in force (read once a direction calibration was accepted).
+    fn profile(&self) -> Option<ProfileFile>;
+    /// The session should end now (the runtime stopped).
+    fn stopped(&self) -> bool {
+        false
+    }
+}
+
+impl Brain for Controller {
+    fn step(&mut self, inputs: &Inputs, t: f64) -> Output {
+        Controller::step(self, inputs, t)
+    }
+    fn profile(&self) -> Option<ProfileFile> {
+        Controller::profile(self)
+    }
+}
+
 /// Runs one session. `profile`: the rider brings a profile instead of calibrating.
 pub fn run(
     world: &World,
     device: &Device,
     spec: &SessionSpec,
     profile: Option<&ProfileFile>,
+) -> Session {
+    let mut controller = Controller::new(device.clone(), profile).ok();
+    if controller.is_none() {
+        // An unusable profile: start uncalibrated, as the device would refuse it.
+        controller = Controller::new(device.clone(), None).ok();
+    }
+    run_with(
+        world,
+        device,
+        spec,
+        profile,
+        controller.as_mut().map(|c| c as &mut dyn Brain),
+    )
+}
+
+/// [`run`] with the torso commands coming from `brain` (`None`: no controller, the device
+/// never moves for the torso rider). The joystick interface does not use it.
+pub fn run_with(
+    world: &World,
+    device: &Device,
+    spec: &SessionSpec,
+    profile: Option<&ProfileFile>,
+    mut controller: Option<&mut dyn Brain>,
 ) -> Session {
     let dt = 1.0 / device.rate_hz;
     const SUB: usize = 10;
@@ -65,11 +111,6 @@ pub fn run(
     let torso = iface == Interface::Torso;
     let calibrate = torso && profile.is_none() && !faults.skip_calibration;
     let plan = plan(world, device, spec, calibrate);
-    let mut controller = Controller::new(device.clone(), profile).ok();
-    if controller.is_none() {
-        // An unusable profile: start uncalibrated, as the device would refuse it.
-        controller = Controller::new(device.clone(), None).ok();
-    }
     let outer = device.locations.iter().fold(0.0f64, |m, s| m.max(s.abs()));
     let reach = world.torso_rider.reach * outer;
     let natural = [-reach, -reach / 2.0, 0.0, reach / 2.0, reach];
@@ -151,7 +192,9 @@ pub fn run(
         }
         let leg_limit = t + timeout;
         let abandoned = loop {
-            let why = if t > leg_limit || t > timeout * 3.0 {
+            let why = if controller.as_deref().is_some_and(|c| c.stopped()) {
+                Some("stopped by the runtime".to_string())
+            } else if t > leg_limit || t > timeout * 3.0 {
                 Some(format!("{label}: not done after {:.0} s", t - start))
             } else {
                 fallen_at
@@ -363,7 +406,7 @@ pub fn run(
                     estop: false,
                     reset: t < buttons.reset_until,
                 };
-                let cmd = match &mut controller {
+                let cmd = match controller.as_deref_mut() {
                     Some(c) => {
                         let o = c.step(&inputs, t);
                         // Calibration events drive the rider's script.

@@ -109,7 +109,7 @@ pub enum FigureFormat {
 }
 
 /// Loads the world file, naming it in errors.
-fn load_world(path: Option<&Path>) -> Result<World> {
+pub(crate) fn load_world(path: Option<&Path>) -> Result<World> {
     let Some(path) = path else {
         return Ok(World::default());
     };

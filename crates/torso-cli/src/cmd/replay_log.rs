@@ -1,0 +1,107 @@
+//! `torso replay --input LOG.mcap`: the controller run again over a `torso run` log's exact
+//! inputs and step times. With the log's own configuration and profile (the default) every
+//! command must come out bit for bit as logged, and the command says whether it did; with
+//! another `--config` or `--profile` it shows what that would have done (offline re-tuning).
+
+use super::replay::ReplayArgs;
+use anyhow::{Result, bail};
+use std::path::PathBuf;
+use torso_runtime::log::read_log;
+use torso_runtime::replay::run_frames;
+use torso_runtime::{
+    Staged, check_output, config_from_text, load_config, profile_from_text, read_profile_file,
+};
+
+/// Runs the replay of a log.
+pub fn run(a: ReplayArgs) -> Result<()> {
+    if let Some(p) = &a.save_profile {
+        bail!(
+            "--save-profile {}: a log records the profiles its calibrations produced on /torso/calibration; save-profile works on CSV frames only",
+            p.display()
+        );
+    }
+    if let Some(out) = &a.output {
+        check_output(out)?;
+    }
+    let log = read_log(&a.input)?;
+    let inside = |what: &str| PathBuf::from(format!("{} ({what})", a.input.display()));
+    let cfg = match &a.config {
+        Some(path) => load_config(Some(path))?,
+        None => config_from_text(&inside("/torso/config"), &log.config.config_toml)?,
+    };
+    let profile = match &a.profile {
+        Some(path) => Some(read_profile_file(path)?),
+        None => log
+            .config
+            .profile_toml
+            .as_deref()
+            .map(|t| profile_from_text(&inside("the profile in /torso/config"), t))
+            .transpose()?,
+    };
+    if let Some(why) = &log.truncated {
+        eprintln!(
+            "warning: {}: {why}; replaying its {} complete steps",
+            a.input.display(),
+            log.steps.len()
+        );
+    }
+    if log.steps.is_empty() {
+        bail!("{}: the log holds no control step", a.input.display());
+    }
+    let frames = log
+        .steps
+        .iter()
+        .map(|s| Ok::<_, torso_runtime::frames::FrameError>(s.frame.clone()));
+    let summary =
+        run_frames(&cfg.device, profile.as_ref(), frames).map_err(|e| match (&e, &a.profile) {
+            (torso_runtime::replay::ReplayError::Profile(c), Some(p)) => {
+                anyhow::anyhow!("{}: {c}", p.display())
+            }
+            _ => e.into(),
+        })?;
+    let own = a.config.is_none() && a.profile.is_none();
+    let mut differ = 0usize;
+    // The first step whose command differs: (step, logged, replayed).
+    type Command = (f64, f64);
+    let mut first: Option<(u64, Command, Command)> = None;
+    for (s, c) in log.steps.iter().zip(&summary.commands) {
+        if let Some(logged) = s.command {
+            let same = logged.0.to_bits() == c.0.to_bits() && logged.1.to_bits() == c.1.to_bits();
+            if !same {
+                differ += 1;
+                first.get_or_insert((s.step, logged, *c));
+            }
+        }
+    }
+    if let Some(out) = &a.output {
+        Staged::write(out, summary.csv.as_bytes())?.commit()?;
+        eprintln!("replayed {} steps into {}", summary.rows, out.display());
+    } else {
+        eprintln!("replayed {} steps", summary.rows);
+    }
+    match (own, first) {
+        (true, None) => println!(
+            "identical: all {} commands equal the logged ones bit for bit",
+            summary.rows
+        ),
+        (true, Some((step, logged, got))) => bail!(
+            "{}: {differ} of {} commands differ from the log (first at step {step}: logged ({}, {}), replayed ({}, {})); the log was not written by this version of the controller, or is damaged",
+            a.input.display(),
+            summary.rows,
+            logged.0,
+            logged.1,
+            got.0,
+            got.1
+        ),
+        (false, _) => println!(
+            "with the given {}: {differ} of {} commands differ from the log",
+            match (&a.config, &a.profile) {
+                (Some(_), Some(_)) => "config and profile",
+                (Some(_), None) => "config",
+                _ => "profile",
+            },
+            summary.rows
+        ),
+    }
+    Ok(())
+}

@@ -1,0 +1,273 @@
+//! `torso run`: the device runtime. A fixed-rate loop drives the one `Controller::step` from a
+//! source (the simulated rider and device by default, emulated hardware through the real
+//! drivers, the real hardware, or a log), optionally writes an MCAP log, stops cleanly on
+//! Ctrl-C or SIGTERM (drive neutral, log finished), and prints its loop statistics.
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use torso_core::controller::Controller;
+use torso_core::profile::ProfileFile;
+use torso_runtime::files::{config_toml, profile_toml};
+use torso_runtime::log::json::ConfigMsg;
+use torso_runtime::log::{Logger, Record, read_log};
+use torso_runtime::rt::replay_source::ReplaySource;
+use torso_runtime::rt::sim::{SimOptions, SimSource};
+use torso_runtime::rt::{LoopOptions, Monotonic, Source, run_loop};
+use torso_runtime::{LoadedConfig, check_output, config_from_text, load_config, read_profile_file};
+use torso_sim::ride::Task;
+
+/// The highest loop rate `torso run` accepts (Hz).
+pub const MAX_RATE_HZ: f64 = 400.0;
+
+/// Which task the simulated rider drives.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SimTask {
+    /// The figure-8 path (four laps).
+    Path,
+    /// Carrying objects between two tables.
+    Transfer,
+    /// Driving at speed and stopping at a line.
+    Stop,
+}
+
+/// Arguments of `torso run`.
+#[derive(Args)]
+pub struct RunArgs {
+    /// Where inputs come from and commands go: `sim` (the simulated rider and device, the
+    /// default), `emulated` (emulated AD/DA board and IMUs through the real drivers),
+    /// `hardware` (the `[hardware]` of the config) or `replay FILE.mcap` (a log's inputs).
+    #[arg(long, num_args = 1..=2, value_names = ["SOURCE", "FILE"], default_value = "sim")]
+    source: Vec<String>,
+    /// Stop after this many seconds (default: until the source ends, Ctrl-C or SIGTERM).
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Write an MCAP log (opens in Foxglove; `torso replay --input` reproduces it).
+    #[arg(long, value_name = "FILE.mcap")]
+    log: Option<PathBuf>,
+    /// Loop rate (Hz, up to 400); default the config's `[loop] rate_hz`.
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
+    /// Device configuration (torso.toml); the built-in defaults when omitted.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Rider profile the controller starts with (sim: default the simulated rider's own).
+    #[arg(long, value_name = "FILE")]
+    profile: Option<PathBuf>,
+    /// sim: the rider calibrates through the button first instead of bringing a profile.
+    #[arg(long)]
+    calibrate: bool,
+    /// sim: which task the rider drives.
+    #[arg(long, value_enum, default_value_t = SimTask::Path)]
+    task: SimTask,
+    /// sim: seed of the rider and the noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// sim: the world file (as `torso ride --world`).
+    #[arg(long, value_name = "FILE")]
+    world: Option<PathBuf>,
+    /// Run the loop thread SCHED_FIFO at this priority (1-99) with locked memory; a warning,
+    /// not a failure, without the privileges.
+    #[arg(long, value_name = "PRIORITY")]
+    realtime: Option<u8>,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Runs `torso run`.
+pub fn run(a: RunArgs) -> Result<()> {
+    let kind = a.source.first().map(String::as_str).unwrap_or("sim");
+    let file_arg = a.source.get(1).map(PathBuf::from);
+    match (kind, &file_arg) {
+        ("replay", None) => bail!("--source replay needs the log: --source replay FILE.mcap"),
+        ("sim" | "emulated" | "hardware", Some(f)) => bail!(
+            "--source {kind} takes no file (got {}); only `--source replay FILE.mcap` does",
+            f.display()
+        ),
+        ("sim" | "emulated" | "hardware" | "replay", _) => {}
+        (other, _) => {
+            bail!("--source {other}: expected sim, emulated, hardware or replay FILE.mcap")
+        }
+    }
+    if let Some(d) = a.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        bail!("--duration {d}: expected a positive number of seconds");
+    }
+    if let Some(log) = &a.log {
+        check_output(log)?;
+    }
+    // The configuration: the file's (or a replayed log's), with the rate override in it, so
+    // that a log records the configuration actually in force.
+    let mut cfg = match (&file_arg, &a.config) {
+        (Some(log), None) => {
+            let run = read_log(log)?;
+            config_from_text(
+                &PathBuf::from(format!("{} (/torso/config)", log.display())),
+                &run.config.config_toml,
+            )?
+        }
+        _ => load_config(a.config.as_deref())?,
+    };
+    if let Some(r) = a.rate {
+        if !(r.is_finite() && r > 0.0 && r <= MAX_RATE_HZ) {
+            bail!("--rate {r}: expected a loop rate above 0 and at most {MAX_RATE_HZ} Hz");
+        }
+        cfg.file.control_loop.rate_hz = r;
+        cfg = LoadedConfig {
+            device: cfg
+                .file
+                .validate()
+                .map_err(|e| anyhow::anyhow!("--rate {r}: {e}"))?,
+            ..cfg
+        };
+    } else if cfg.device.rate_hz > MAX_RATE_HZ {
+        bail!(
+            "{}: loop.rate_hz = {}: torso run takes at most {MAX_RATE_HZ} Hz",
+            cfg.path
+                .as_deref()
+                .map_or("<defaults>".into(), |p| p.display().to_string()),
+            cfg.device.rate_hz
+        );
+    }
+    let device = cfg.device.clone();
+    let given = a.profile.as_deref().map(read_profile_file).transpose()?;
+    let (mut source, profile): (Box<dyn Source>, Option<ProfileFile>) = match kind {
+        "sim" => {
+            let world = super::ride::load_world(a.world.as_deref())?;
+            let task = match a.task {
+                SimTask::Path => Task::Path,
+                SimTask::Transfer => Task::Transfer,
+                SimTask::Stop => Task::Stop,
+            };
+            let calibrate = a.calibrate && given.is_none();
+            if a.calibrate && given.is_some() {
+                bail!(
+                    "--calibrate and --profile: give one (the rider either calibrates or brings the profile)"
+                );
+            }
+            let sim = SimSource::start(
+                &device,
+                SimOptions {
+                    world,
+                    task,
+                    seed: a.seed,
+                    rider: 0,
+                    calibrate,
+                    profile: given.clone(),
+                },
+            )
+            .map_err(anyhow::Error::msg)?;
+            let p = given.clone().or_else(|| sim.start_profile.clone());
+            (Box::new(sim), p)
+        }
+        "replay" => {
+            let path = file_arg.clone().unwrap_or_default();
+            let (src, logged_profile) = ReplaySource::open(&path)?;
+            let p = given.clone().or(logged_profile);
+            (Box::new(src), p)
+        }
+        "emulated" | "hardware" => bail!(
+            "--source {kind}: not available in this build yet; use --source sim or replay FILE.mcap"
+        ),
+        _ => unreachable!("checked above"),
+    };
+    let mut controller = Controller::new(device.clone(), profile.as_ref()).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: {e}",
+            a.profile
+                .as_deref()
+                .map_or("the simulated rider's profile".into(), |p: &Path| p
+                    .display()
+                    .to_string())
+        )
+    })?;
+    ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst))
+        .context("cannot install the Ctrl-C/SIGTERM handler")?;
+    let start_unix_ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    let logger = match &a.log {
+        Some(path) => Some(Logger::create(
+            path,
+            &ConfigMsg {
+                config_toml: config_toml(&cfg.file),
+                profile_toml: profile.as_ref().map(profile_toml),
+                source: source.name().to_string(),
+                rate_hz: device.rate_hz,
+                torso_version: env!("CARGO_PKG_VERSION").to_string(),
+            },
+            start_unix_ns,
+        )?),
+        None => None,
+    };
+    if let Some(prio) = a.realtime {
+        for w in torso_runtime::rt::realtime::make_realtime(prio) {
+            eprintln!("warning: {w}");
+        }
+    }
+    eprintln!(
+        "torso run: source {}, {} Hz{}{} (Ctrl-C stops)",
+        source.name(),
+        device.rate_hz,
+        a.duration.map(|d| format!(", {d} s")).unwrap_or_default(),
+        a.log
+            .as_ref()
+            .map(|p| format!(", logging to {}", p.display()))
+            .unwrap_or_default()
+    );
+    let mut clock = Monotonic::start();
+    let report = run_loop(
+        &mut controller,
+        source.as_mut(),
+        &mut clock,
+        logger.as_ref(),
+        &STOP,
+        LoopOptions {
+            rate_hz: device.rate_hz,
+            duration_s: a.duration,
+        },
+    );
+    let messages = match logger {
+        Some(l) => {
+            let dropped = l.dropped();
+            let path = l.path().to_path_buf();
+            let n = l
+                .finish(Record::Loop(report.stats.message(dropped, &report.ended)))
+                .with_context(|| format!("{}: the log could not be finished", path.display()))?;
+            Some((path, n))
+        }
+        None => None,
+    };
+    let s = &report.stats;
+    println!("ended: {}", report.ended);
+    println!(
+        "steps: {}, overruns: {}, final state: {}{}",
+        s.steps,
+        s.overruns,
+        report.last_state,
+        if report.rules.is_empty() {
+            String::new()
+        } else {
+            format!(", rules that acted: {}", report.rules.join(" "))
+        }
+    );
+    println!("step time: {}", s.step());
+    println!("wake-up jitter: {}", s.wake());
+    if let Some(l) = s.latency() {
+        println!("sample-to-command latency: {l}");
+    }
+    for line in source.report() {
+        println!("{line}");
+    }
+    if let Some((path, n)) = messages {
+        println!(
+            "log: {} ({n} messages, {} dropped)",
+            path.display(),
+            report.log_dropped
+        );
+    }
+    drop(source);
+    Ok(())
+}

@@ -1,0 +1,154 @@
+//! Reading a log back for replay: the configuration and profile it was written with, and every
+//! control step's exact inputs with the command that was sent. A log cut off by a crash is read
+//! up to its last complete message and says so; a file that is not a torso log is an error that
+//! names it.
+
+use super::json::{ConfigMsg, InputsMsg, StateMsg};
+use crate::frames::Frame;
+use mcap::read::Options;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// One logged control step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggedStep {
+    /// Step number.
+    pub step: u64,
+    /// The controller's inputs.
+    pub frame: Frame,
+    /// The command sent `(v, w)`, when the state message of the step is in the log.
+    pub command: Option<(f64, f64)>,
+}
+
+/// What a log holds for replay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggedRun {
+    /// The configuration and profile in force at the start.
+    pub config: ConfigMsg,
+    /// Every step, in order.
+    pub steps: Vec<LoggedStep>,
+    /// Messages per topic.
+    pub counts: BTreeMap<String, u64>,
+    /// Set when the file ends before its proper end (a crash): what the reader found.
+    pub truncated: Option<String>,
+}
+
+/// A log that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The file could not be read.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The file is not an MCAP file, or is damaged before any step.
+    #[error("{path}: not a readable MCAP log: {message}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What the reader found.
+        message: String,
+    },
+    /// The file is MCAP but lacks what replay needs.
+    #[error("{path}: {message}")]
+    NotTorso {
+        /// The file.
+        path: PathBuf,
+        /// What is missing.
+        message: String,
+    },
+}
+
+/// Reads `path`.
+pub fn read_log(path: &Path) -> Result<LoggedRun, ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| ReadError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    parse(path, &bytes)
+}
+
+fn parse(path: &Path, bytes: &[u8]) -> Result<LoggedRun, ReadError> {
+    let corrupt = |message: String| ReadError::Corrupt {
+        path: path.to_path_buf(),
+        message,
+    };
+    if bytes.len() < 8 || &bytes[..8] != mcap::MAGIC {
+        return Err(corrupt(
+            "it does not start with the MCAP magic bytes".into(),
+        ));
+    }
+    let complete = bytes.len() >= 16 && &bytes[bytes.len() - 8..] == mcap::MAGIC;
+    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .map_err(|e| corrupt(e.to_string()))?;
+    let mut config = None;
+    let mut steps: Vec<LoggedStep> = Vec::new();
+    let mut counts = BTreeMap::new();
+    let mut truncated = None;
+    let bad = |topic: &str, seq: u32, e: serde_json::Error| ReadError::NotTorso {
+        path: path.to_path_buf(),
+        message: format!("message {seq} on {topic} is not what torso writes: {e}"),
+    };
+    for m in stream {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                truncated = Some(format!("the file ends inside a record ({e})"));
+                break;
+            }
+        };
+        let topic = m.channel.topic.as_str();
+        *counts.entry(topic.to_string()).or_insert(0) += 1;
+        match topic {
+            "/torso/config" if config.is_none() => {
+                config = Some(
+                    serde_json::from_slice::<ConfigMsg>(&m.data)
+                        .map_err(|e| bad(topic, m.sequence, e))?,
+                );
+            }
+            "/torso/inputs" => {
+                let i: InputsMsg =
+                    serde_json::from_slice(&m.data).map_err(|e| bad(topic, m.sequence, e))?;
+                let frame = i.frame().map_err(|message| ReadError::NotTorso {
+                    path: path.to_path_buf(),
+                    message: format!("step {}: {message}", i.step),
+                })?;
+                steps.push(LoggedStep {
+                    step: i.step,
+                    frame,
+                    command: None,
+                });
+            }
+            "/torso/state" => {
+                let s: StateMsg =
+                    serde_json::from_slice(&m.data).map_err(|e| bad(topic, m.sequence, e))?;
+                if let Some(last) = steps.last_mut().filter(|l| l.step == s.step) {
+                    last.command = Some((s.v, s.w));
+                }
+            }
+            _ => {}
+        }
+    }
+    if truncated.is_none() && !complete {
+        truncated = Some("the file has no proper end (the run did not finish writing it)".into());
+    }
+    // A step whose state message was lost with the end of the file is not a complete step.
+    if truncated.is_some() && steps.last().is_some_and(|s| s.command.is_none()) {
+        steps.pop();
+    }
+    let Some(config) = config else {
+        return Err(ReadError::NotTorso {
+            path: path.to_path_buf(),
+            message: "no /torso/config message: not a log written by torso run".into(),
+        });
+    };
+    Ok(LoggedRun {
+        config,
+        steps,
+        counts,
+        truncated,
+    })
+}

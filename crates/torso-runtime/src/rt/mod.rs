@@ -1,0 +1,16 @@
+//! The device runtime's loop: a fixed-rate control loop on absolute deadlines that drives the
+//! one `Controller::step` from a source (the simulation, emulated hardware, the real hardware or
+//! a log), logs every step and measures its own timing.
+
+pub mod clock;
+pub mod realtime;
+pub mod replay_source;
+pub mod runner;
+pub mod sim;
+pub mod source;
+pub mod stats;
+
+pub use clock::{Monotonic, Ticker};
+pub use runner::{LoopOptions, LoopReport, run_loop};
+pub use source::{Ended, Source};
+pub use stats::LoopStats;

@@ -1,0 +1,252 @@
+//! The control loop: on absolute deadlines at the configured rate, read the source's newest
+//! samples, run `Controller::step` on them with the measured time, send the command, hand the
+//! step to the logger (never waiting on it), and measure. It stops at the duration, when the
+//! source ends, or when asked (Ctrl-C, SIGTERM), and always leaves the drive in neutral.
+
+use super::clock::Ticker;
+use super::source::Source;
+use super::stats::LoopStats;
+use crate::log::{Logger, Record};
+use std::sync::atomic::{AtomicBool, Ordering};
+use torso_core::controller::{CalibrationEvent, CalibrationKind, Controller};
+
+/// How long to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopOptions {
+    /// Loop rate (Hz).
+    pub rate_hz: f64,
+    /// Stop after this much loop time (s); `None`: until the source ends or a signal.
+    pub duration_s: Option<f64>,
+}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct LoopReport {
+    /// Timing.
+    pub stats: LoopStats,
+    /// Why it ended.
+    pub ended: String,
+    /// Records the logger could not take.
+    pub log_dropped: u64,
+    /// The supervisor state at the end.
+    pub last_state: &'static str,
+    /// Distinct safety rules that acted, in order of first action.
+    pub rules: Vec<&'static str>,
+}
+
+/// Runs the loop until the duration, the end of the source or `stop`.
+pub fn run_loop(
+    controller: &mut Controller,
+    source: &mut dyn Source,
+    ticker: &mut dyn Ticker,
+    logger: Option<&Logger>,
+    stop: &AtomicBool,
+    opts: LoopOptions,
+) -> LoopReport {
+    let period = 1.0 / opts.rate_hz;
+    let mut stats = LoopStats::default();
+    let t0 = ticker.now();
+    let mut deadline = t0;
+    let mut step: u64 = 0;
+    let mut rules: Vec<&'static str> = Vec::new();
+    let mut last_state = "disarmed";
+    let ended = loop {
+        if stop.load(Ordering::Relaxed) {
+            break "stopped by a signal".to_string();
+        }
+        if let Some(d) = opts.duration_s
+            && deadline - t0 >= d - 1e-9
+        {
+            break format!("ran the {d} s asked for");
+        }
+        ticker.sleep_until(deadline);
+        let woke = ticker.now();
+        let t = woke - t0;
+        let mut frame = match source.read(t) {
+            Ok(f) => f,
+            Err(e) => break e.0,
+        };
+        frame.t = t;
+        let out = controller.step(&frame.inputs(), t);
+        let profile = match &out.event {
+            Some(CalibrationEvent::Accepted(CalibrationKind::Direction)) => controller.profile(),
+            _ => None,
+        };
+        source.apply(&out, profile.as_ref());
+        if let Some(age) = source.sample_age(ticker.now()) {
+            stats.record_latency(age);
+        }
+        if let Some(r) = out.rule.map(|r| r.id())
+            && !rules.contains(&r)
+        {
+            rules.push(r);
+        }
+        last_state = out.state.name();
+        if let Some(l) = logger {
+            if let Some(p) = &profile {
+                l.log(Record::Profile {
+                    t,
+                    toml: crate::files::profile_toml(p),
+                });
+            }
+            l.log(Record::Step {
+                step,
+                frame,
+                output: out,
+            });
+        }
+        step += 1;
+        let done = ticker.now();
+        deadline += period;
+        let overrun = done > deadline;
+        stats.record(woke - (deadline - period), done - woke, overrun);
+        if overrun {
+            // Skip the periods already missed rather than running a burst of late steps.
+            let missed = ((done - deadline) / period).ceil();
+            deadline += missed * period;
+        }
+    };
+    source.neutral();
+    LoopReport {
+        stats,
+        ended,
+        log_dropped: logger.map_or(0, Logger::dropped),
+        last_state,
+        rules,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frames::Frame;
+    use crate::rt::source::Ended;
+    use torso_core::config::DeviceConfig;
+    use torso_core::controller::Output;
+    use torso_core::profile::ProfileFile;
+
+    /// A clock that jumps to each deadline, late by a scripted amount; steps take no time.
+    struct Scripted {
+        now: f64,
+        late: Vec<f64>,
+        k: usize,
+    }
+
+    impl Ticker for Scripted {
+        fn now(&self) -> f64 {
+            self.now
+        }
+        fn sleep_until(&mut self, deadline: f64) {
+            let late = self.late.get(self.k).copied().unwrap_or(0.0);
+            self.k += 1;
+            self.now = self.now.max(deadline) + late;
+        }
+    }
+
+    /// A source that records when it was read and counts neutral commands.
+    struct Counting {
+        reads: Vec<f64>,
+        neutral: u32,
+        limit: usize,
+    }
+
+    impl Source for Counting {
+        fn name(&self) -> &'static str {
+            "test"
+        }
+        fn read(&mut self, t: f64) -> Result<Frame, Ended> {
+            if self.reads.len() == self.limit {
+                return Err(Ended("out of samples".into()));
+            }
+            self.reads.push(t);
+            Ok(Frame {
+                t: 0.0,
+                fsr: None,
+                bar: None,
+                base: None,
+                button: false,
+                estop: false,
+                reset: false,
+            })
+        }
+        fn apply(&mut self, _o: &Output, _p: Option<&ProfileFile>) {}
+        fn neutral(&mut self) {
+            self.neutral += 1;
+        }
+    }
+
+    fn controller() -> Controller {
+        let d = DeviceConfig::default().validate().unwrap();
+        Controller::new(d, None).unwrap()
+    }
+
+    #[test]
+    fn late_steps_are_counted_as_overruns_and_missed_periods_skipped() {
+        let stop = AtomicBool::new(false);
+        let mut src = Counting {
+            reads: vec![],
+            neutral: 0,
+            limit: 6,
+        };
+        // Period 10 ms; the third wake-up is 25 ms late: that step ends past two deadlines.
+        let mut clock = Scripted {
+            now: 0.0,
+            late: vec![0.0, 0.0, 0.025, 0.0, 0.0, 0.0, 0.0],
+            k: 0,
+        };
+        let r = run_loop(
+            &mut controller(),
+            &mut src,
+            &mut clock,
+            None,
+            &stop,
+            LoopOptions {
+                rate_hz: 100.0,
+                duration_s: None,
+            },
+        );
+        assert_eq!(r.ended, "out of samples");
+        assert_eq!(r.stats.steps, 6);
+        assert_eq!(r.stats.overruns, 1);
+        assert_eq!(src.neutral, 1, "the drive is left in neutral");
+        // Reads at 0, 10, 45 (20 + 25 late), then the next deadline after 45 ms is 50 ms.
+        let ms: Vec<i64> = src
+            .reads
+            .iter()
+            .map(|t| (t * 1000.0).round() as i64)
+            .collect();
+        assert_eq!(ms, vec![0, 10, 45, 50, 60, 70]);
+        assert!(
+            (r.stats.wake().max - 25_000.0).abs() < 30.0,
+            "{:?}",
+            r.stats.wake()
+        );
+    }
+
+    #[test]
+    fn the_duration_ends_the_run_and_a_stop_request_ends_it_at_once() {
+        let mut src = Counting {
+            reads: vec![],
+            neutral: 0,
+            limit: usize::MAX,
+        };
+        let mut clock = Scripted {
+            now: 0.0,
+            late: vec![],
+            k: 0,
+        };
+        let opts = LoopOptions {
+            rate_hz: 100.0,
+            duration_s: Some(0.5),
+        };
+        let stop = AtomicBool::new(false);
+        let r = run_loop(&mut controller(), &mut src, &mut clock, None, &stop, opts);
+        assert_eq!(r.stats.steps, 50);
+        assert_eq!(r.stats.overruns, 0);
+        let stop = AtomicBool::new(true);
+        let r = run_loop(&mut controller(), &mut src, &mut clock, None, &stop, opts);
+        assert_eq!(r.stats.steps, 0);
+        assert_eq!(r.ended, "stopped by a signal");
+        assert_eq!(src.neutral, 2);
+    }
+}

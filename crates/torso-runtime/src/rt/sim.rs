@@ -1,0 +1,210 @@
+//! The `sim` source: the ride simulation's rider, sensors and device, stepped in real time by
+//! the loop. The simulation runs on its own thread; at each control step it hands the loop the
+//! sensor inputs of that step and waits for the command, which it then applies to the simulated
+//! device. The controller is the loop's: the simulation has none of its own.
+
+use super::source::{Ended, Source};
+use crate::frames::Frame;
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+use torso_core::config::Device;
+use torso_core::controller::{Controller, Inputs, Output};
+use torso_core::profile::ProfileFile;
+use torso_sim::ride::{Brain, Interface, Session, SessionSpec, Task, Traits, World, run_with};
+
+/// The loop's answer to one simulated step.
+struct Reply {
+    output: Output,
+    profile: Option<ProfileFile>,
+}
+
+/// The simulation's side: sends the inputs, waits for the loop's output.
+struct Rendezvous {
+    inputs: SyncSender<Frame>,
+    replies: Receiver<Reply>,
+    profile: Option<ProfileFile>,
+    idle: Output,
+    closed: bool,
+}
+
+impl Brain for Rendezvous {
+    fn step(&mut self, inputs: &Inputs, t: f64) -> Output {
+        let frame = Frame {
+            t,
+            fsr: inputs
+                .fsr_volts
+                .and_then(|v| torso_core::Channels::from_slice(v).ok()),
+            bar: inputs.bar,
+            base: inputs.base,
+            button: inputs.button,
+            estop: inputs.estop,
+            reset: inputs.reset,
+        };
+        if self.closed || self.inputs.send(frame).is_err() {
+            self.closed = true;
+            return self.idle.clone();
+        }
+        match self.replies.recv() {
+            Ok(r) => {
+                if r.profile.is_some() {
+                    self.profile = r.profile;
+                }
+                r.output
+            }
+            Err(_) => {
+                self.closed = true;
+                self.idle.clone()
+            }
+        }
+    }
+
+    fn profile(&self) -> Option<ProfileFile> {
+        self.profile.clone()
+    }
+
+    fn stopped(&self) -> bool {
+        self.closed
+    }
+}
+
+/// What the simulated rider does.
+#[derive(Debug, Clone)]
+pub struct SimOptions {
+    /// The world (device, course, sensors, riders).
+    pub world: World,
+    /// The task.
+    pub task: Task,
+    /// Seed of the rider and the noise.
+    pub seed: u64,
+    /// Which rider of the seed's population (0: the first).
+    pub rider: usize,
+    /// Calibrate through the button first instead of starting with the rider's own profile.
+    pub calibrate: bool,
+    /// A profile the rider brings instead (overrides both).
+    pub profile: Option<ProfileFile>,
+}
+
+/// The `sim` source.
+pub struct SimSource {
+    inputs: Receiver<Frame>,
+    replies: Option<SyncSender<Reply>>,
+    thread: Option<JoinHandle<Session>>,
+    /// The profile the simulated rider starts with (`None` with `calibrate`).
+    pub start_profile: Option<ProfileFile>,
+    pending: bool,
+    rider: String,
+}
+
+impl SimSource {
+    /// Starts the simulation thread for `device`; it waits for the loop's first read.
+    pub fn start(device: &Device, o: SimOptions) -> Result<SimSource, String> {
+        let traits = Traits::draw(&o.world, o.seed, o.rider);
+        let rider = traits.id.clone();
+        // The rider's own profile: what a calibration in the simulation gives them.
+        let start_profile = if o.profile.is_some() {
+            o.profile.clone()
+        } else if o.calibrate {
+            None
+        } else {
+            let spec = SessionSpec {
+                traits: traits.clone(),
+                interface: Interface::Torso,
+                task: Task::Stop,
+                seed: o.seed,
+            };
+            let cal = torso_sim::ride::run(&o.world, device, &spec, None);
+            match cal.profile {
+                Some(p) if cal.calibrated => Some(p),
+                _ => {
+                    return Err(format!(
+                        "rider {rider} (seed {}) could not calibrate in the simulation; try --calibrate or another --seed",
+                        o.seed
+                    ));
+                }
+            }
+        };
+        let idle = Controller::new(device.clone(), None)
+            .map_err(|e| e.to_string())?
+            .step(&Inputs::default(), 0.0);
+        let (in_tx, in_rx) = sync_channel(1);
+        let (re_tx, re_rx) = sync_channel(1);
+        let spec = SessionSpec {
+            traits,
+            interface: Interface::Torso,
+            task: o.task,
+            seed: o.seed,
+        };
+        let (world, dev, profile) = (o.world, device.clone(), start_profile.clone());
+        let thread = std::thread::Builder::new()
+            .name("torso-sim".into())
+            .spawn(move || {
+                let mut brain = Rendezvous {
+                    inputs: in_tx,
+                    replies: re_rx,
+                    profile: profile.clone(),
+                    idle,
+                    closed: false,
+                };
+                run_with(&world, &dev, &spec, profile.as_ref(), Some(&mut brain))
+            })
+            .map_err(|e| e.to_string())?;
+        Ok(SimSource {
+            inputs: in_rx,
+            replies: Some(re_tx),
+            thread: Some(thread),
+            start_profile,
+            pending: false,
+            rider,
+        })
+    }
+
+    /// Ends the simulation and returns what it recorded (rows, legs, safety stops).
+    pub fn finish(mut self) -> Option<Session> {
+        self.replies.take();
+        // Let a simulation blocked on sending its next inputs go.
+        while self.inputs.try_recv().is_ok() {}
+        let t = self.thread.take()?;
+        drop(self.inputs);
+        t.join().ok()
+    }
+}
+
+impl Source for SimSource {
+    fn name(&self) -> &'static str {
+        "sim"
+    }
+
+    fn read(&mut self, _t: f64) -> Result<Frame, Ended> {
+        match self.inputs.recv() {
+            Ok(f) => {
+                self.pending = true;
+                Ok(f)
+            }
+            Err(_) => Err(Ended(format!(
+                "the simulated ride of rider {} finished",
+                self.rider
+            ))),
+        }
+    }
+
+    fn apply(&mut self, output: &Output, profile: Option<&ProfileFile>) {
+        if !self.pending {
+            return;
+        }
+        self.pending = false;
+        if let Some(tx) = &self.replies {
+            let _ = tx.send(Reply {
+                output: output.clone(),
+                profile: profile.cloned(),
+            });
+        }
+    }
+
+    fn neutral(&mut self) {
+        // The simulated device stops when the simulation ends (see `finish`).
+    }
+
+    fn report(&self) -> Vec<String> {
+        vec![format!("simulated rider {}", self.rider)]
+    }
+}

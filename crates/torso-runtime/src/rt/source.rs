@@ -1,0 +1,30 @@
+//! Where a loop's inputs come from and where its command goes: a source reads each step's
+//! newest samples and sends the command that came of them to its drive.
+
+use crate::frames::Frame;
+use torso_core::controller::Output;
+
+/// Why a source cannot go on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ended(pub String);
+
+/// A loop's sensors and drive.
+pub trait Source {
+    /// `sim`, `emulated`, `hardware` or `replay`.
+    fn name(&self) -> &'static str;
+    /// The newest samples at loop time `t` (`None` fields: nothing new since the last step);
+    /// `Err` ends the run.
+    fn read(&mut self, t: f64) -> Result<Frame, Ended>;
+    /// Sends the step's command (the supervisor's output) to the drive.
+    fn apply(&mut self, output: &Output, profile: Option<&torso_core::profile::ProfileFile>);
+    /// Puts the drive in neutral (shutdown, any fault of the runtime itself).
+    fn neutral(&mut self);
+    /// The age (s) of the newest sample in the last frame, when the source timestamps arrivals.
+    fn sample_age(&self, _t: f64) -> Option<f64> {
+        None
+    }
+    /// Lines to print at the end (the source's own counters).
+    fn report(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
