@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every check CI runs, in order: formatting, lints, all tests, the no_std core build.
-# Works on a fresh machine with only the Rust toolchain: it installs nothing else yet.
+# Works on a fresh machine with only the Rust toolchain and Python 3: it installs the Python
+# test peers (the standard MCAP readers) into .venv itself.
 set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
@@ -11,6 +12,13 @@ cargo fmt --all -- --check
 
 step "cargo clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets --locked -- -D warnings
+
+step "Python test peers in .venv (scripts/requirements-test.txt)"
+if ! .venv/bin/python -c 'import mcap, mcap_ros2' 2>/dev/null; then
+  python3 -m venv .venv
+  .venv/bin/pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
+fi
+export TORSO_PYTHON="$PWD/.venv/bin/python"
 
 step "cargo test (workspace)"
 cargo test --workspace --locked

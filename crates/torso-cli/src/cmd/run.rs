@@ -6,6 +6,7 @@
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use torso_core::controller::Controller;
 use torso_core::profile::ProfileFile;
@@ -14,7 +15,7 @@ use torso_runtime::log::json::ConfigMsg;
 use torso_runtime::log::{Logger, Record, read_log};
 use torso_runtime::rt::replay_source::ReplaySource;
 use torso_runtime::rt::sim::{SimOptions, SimSource};
-use torso_runtime::rt::{LoopOptions, Monotonic, Source, run_loop};
+use torso_runtime::rt::{LoopOptions, Monotonic, Outlets, Source, run_loop, status_board};
 use torso_runtime::{LoadedConfig, check_output, config_from_text, load_config, read_profile_file};
 use torso_sim::ride::Task;
 
@@ -217,18 +218,43 @@ pub fn run(a: RunArgs) -> Result<()> {
             .map(|p| format!(", logging to {}", p.display()))
             .unwrap_or_default()
     );
+    // A status line once a second, printed by its own thread from the loop's status board.
+    let (mut board, mut reader) = status_board();
+    let printer_done = Arc::new(AtomicBool::new(false));
+    let printer = {
+        let done = printer_done.clone();
+        std::thread::Builder::new()
+            .name("torso-status".into())
+            .spawn(move || {
+                let mut shown = 0;
+                while !done.load(Ordering::Relaxed) {
+                    std::thread::sleep(std::time::Duration::from_millis(100));
+                    let s = *reader.read();
+                    if s.steps > 0 && s.t >= shown as f64 + 1.0 {
+                        shown = s.t as u64;
+                        eprintln!("{s}");
+                    }
+                }
+            })
+            .context("cannot start the status thread")?
+    };
     let mut clock = Monotonic::start();
     let report = run_loop(
         &mut controller,
         source.as_mut(),
         &mut clock,
-        logger.as_ref(),
+        Outlets {
+            logger: logger.as_ref(),
+            status: Some(&mut board),
+        },
         &STOP,
         LoopOptions {
             rate_hz: device.rate_hz,
             duration_s: a.duration,
         },
     );
+    printer_done.store(true, Ordering::Relaxed);
+    let _ = printer.join();
     let messages = match logger {
         Some(l) => {
             let dropped = l.dropped();

@@ -9,8 +9,10 @@ pub mod runner;
 pub mod sim;
 pub mod source;
 pub mod stats;
+pub mod status;
 
 pub use clock::{Monotonic, Ticker};
-pub use runner::{LoopOptions, LoopReport, run_loop};
+pub use runner::{LoopOptions, LoopReport, Outlets, run_loop};
 pub use source::{Ended, Source};
 pub use stats::LoopStats;
+pub use status::{Status, StatusReader, StatusWriter, status_board};

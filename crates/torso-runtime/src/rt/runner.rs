@@ -6,6 +6,7 @@
 use super::clock::Ticker;
 use super::source::Source;
 use super::stats::LoopStats;
+use super::status::{Status, StatusWriter};
 use crate::log::{Logger, Record};
 use std::sync::atomic::{AtomicBool, Ordering};
 use torso_core::controller::{CalibrationEvent, CalibrationKind, Controller};
@@ -34,15 +35,25 @@ pub struct LoopReport {
     pub rules: Vec<&'static str>,
 }
 
+/// Where the loop's records and status go (both optional, neither ever waited on).
+#[derive(Default)]
+pub struct Outlets<'a> {
+    /// The MCAP logger.
+    pub logger: Option<&'a Logger>,
+    /// The live status board.
+    pub status: Option<&'a mut StatusWriter>,
+}
+
 /// Runs the loop until the duration, the end of the source or `stop`.
 pub fn run_loop(
     controller: &mut Controller,
     source: &mut dyn Source,
     ticker: &mut dyn Ticker,
-    logger: Option<&Logger>,
+    outlets: Outlets<'_>,
     stop: &AtomicBool,
     opts: LoopOptions,
 ) -> LoopReport {
+    let Outlets { logger, mut status } = outlets;
     let period = 1.0 / opts.rate_hz;
     let mut stats = LoopStats::default();
     let t0 = ticker.now();
@@ -82,6 +93,18 @@ pub fn run_loop(
             rules.push(r);
         }
         last_state = out.state.name();
+        if let Some(board) = status.as_deref_mut() {
+            board.write(Status {
+                steps: step + 1,
+                t,
+                state: last_state,
+                rule: out.rule.map(|r| r.id()),
+                v: out.v,
+                w: out.w,
+                theta_b_deg: out.theta_b.map(f64::to_degrees),
+                delta: out.delta,
+            });
+        }
         if let Some(l) = logger {
             if let Some(p) = &profile {
                 l.log(Record::Profile {
@@ -198,7 +221,7 @@ mod tests {
             &mut controller(),
             &mut src,
             &mut clock,
-            None,
+            Outlets::default(),
             &stop,
             LoopOptions {
                 rate_hz: 100.0,
@@ -240,11 +263,25 @@ mod tests {
             duration_s: Some(0.5),
         };
         let stop = AtomicBool::new(false);
-        let r = run_loop(&mut controller(), &mut src, &mut clock, None, &stop, opts);
+        let r = run_loop(
+            &mut controller(),
+            &mut src,
+            &mut clock,
+            Outlets::default(),
+            &stop,
+            opts,
+        );
         assert_eq!(r.stats.steps, 50);
         assert_eq!(r.stats.overruns, 0);
         let stop = AtomicBool::new(true);
-        let r = run_loop(&mut controller(), &mut src, &mut clock, None, &stop, opts);
+        let r = run_loop(
+            &mut controller(),
+            &mut src,
+            &mut clock,
+            Outlets::default(),
+            &stop,
+            opts,
+        );
         assert_eq!(r.stats.steps, 0);
         assert_eq!(r.ended, "stopped by a signal");
         assert_eq!(src.neutral, 2);

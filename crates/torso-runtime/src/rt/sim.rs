@@ -112,7 +112,10 @@ impl SimSource {
                 task: Task::Stop,
                 seed: o.seed,
             };
-            let cal = torso_sim::ride::run(&o.world, device, &spec, None);
+            // Calibrated on a good day: the world's injected faults are for the run itself.
+            let mut calm = o.world.clone();
+            calm.faults = Default::default();
+            let cal = torso_sim::ride::run(&calm, device, &spec, None);
             match cal.profile {
                 Some(p) if cal.calibrated => Some(p),
                 _ => {

@@ -1,0 +1,286 @@
+//! End-to-end tests of `torso run` and `torso replay --input LOG.mcap`, running the real binary
+//! as a user would: a simulated run logged and replayed bit for bit, the log read by the
+//! standard Python MCAP readers (installed into the test venv by `./test.sh`), SIGTERM,
+//! fault injection through the runtime, and broken inputs.
+
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn torso(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_torso"))
+        .args(args)
+        .output()
+        .expect("run torso")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "failed: {}\n{}",
+        text(&o.stderr),
+        text(&o.stdout)
+    );
+    text(&o.stdout)
+}
+
+/// The Python with `mcap` and `mcap-ros2-support` (`./test.sh` makes it).
+fn python() -> PathBuf {
+    if let Some(p) = std::env::var_os("TORSO_PYTHON") {
+        return PathBuf::from(p);
+    }
+    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
+    assert!(
+        venv.exists(),
+        "the Python MCAP readers are missing: run ./test.sh (it makes .venv) or set TORSO_PYTHON"
+    );
+    venv
+}
+
+/// What the independent Python readers find in a log (scripts/check_log.py).
+fn python_reads(log: &Path, replay_csv: Option<&Path>) -> Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/check_log.py");
+    let mut cmd = Command::new(python());
+    cmd.arg(script).arg(log);
+    if let Some(c) = replay_csv {
+        cmd.arg(c);
+    }
+    let o = cmd.output().expect("run python");
+    assert!(o.status.success(), "python: {}", text(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("json from check_log.py")
+}
+
+fn steps_of(stdout: &str) -> u64 {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("steps: "))
+        .expect("a steps line");
+    line["steps: ".len()..]
+        .split(',')
+        .next()
+        .and_then(|n| n.trim().parse().ok())
+        .expect("a step count")
+}
+
+#[test]
+fn a_simulated_run_is_logged_and_replays_bit_for_bit_as_the_python_readers_see_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("run.mcap");
+    let csv = dir.path().join("replay.csv");
+    let out = ok(&torso(&[
+        "run",
+        "--source",
+        "sim",
+        "--duration",
+        "4",
+        "--log",
+        log.to_str().unwrap(),
+    ]));
+    let steps = steps_of(&out);
+    assert!((390..=400).contains(&steps), "{out}");
+    assert!(out.contains("wake-up jitter: p50"), "{out}");
+    let replay = torso(&[
+        "replay",
+        "--input",
+        log.to_str().unwrap(),
+        "--output",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(ok(&replay).contains(&format!("all {steps} commands equal")));
+
+    let seen = python_reads(&log, Some(&csv));
+    assert_eq!(seen["profile"], "ros2");
+    for (topic, schema, enc) in [
+        ("/cmd_vel", "geometry_msgs/msg/Twist", "cdr"),
+        ("/imu/bar", "sensor_msgs/msg/Imu", "cdr"),
+        ("/imu/base", "sensor_msgs/msg/Imu", "cdr"),
+        ("/torso/state", "torso.state", "json"),
+        ("/torso/inputs", "torso.inputs", "json"),
+        ("/torso/config", "torso.config", "json"),
+    ] {
+        assert_eq!(seen["channels"][topic]["schema"], schema, "{topic}");
+        assert_eq!(seen["channels"][topic]["message_encoding"], enc, "{topic}");
+    }
+    for topic in ["/cmd_vel", "/torso/state", "/torso/inputs"] {
+        assert_eq!(seen["counts"][topic], steps, "{topic}");
+    }
+    assert_eq!(seen["counts"]["/torso/config"], 1);
+    // The IMUs stream at their own rate over a lossy link: fewer samples than steps, many.
+    let bar = seen["counts"]["/imu/bar"].as_u64().unwrap();
+    assert!(bar > steps / 2 && bar < steps, "bar IMU samples {bar}");
+    assert_eq!(seen["imu_frames"], serde_json::json!(["bar", "base"]));
+    assert!(seen.get("bad_quaternions").is_none());
+    assert_eq!(seen["cmd_matches_state"], true);
+    assert_eq!(seen["replay_rows"], steps);
+    assert_eq!(seen["replay_identical"], true, "{seen}");
+    // The rider brought a profile: the device armed and drove within 4 s.
+    assert!(seen["moving_commands"].as_u64().unwrap() > 50, "{seen}");
+    assert!(
+        seen["states"]
+            .as_array()
+            .unwrap()
+            .contains(&"driving".into())
+    );
+}
+
+#[test]
+fn sigterm_stops_the_run_cleanly_and_leaves_a_complete_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("term.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_torso"))
+        .args(["run", "--log", log.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn torso run");
+    // Wait for the banner, then for the first status line (one second of running).
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    assert!(line.contains("Ctrl-C stops"), "{line}");
+    line.clear();
+    err.read_line(&mut line).unwrap();
+    assert!(line.trim_start().starts_with("t "), "a status line: {line}");
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "exit {:?}", out.status);
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("ended: stopped by a signal"), "{stdout}");
+    let steps = steps_of(&stdout);
+    // A finished file: the Python readers find its summary and every step.
+    assert!(steps >= 100, "{stdout}");
+    let seen = python_reads(&log, None);
+    assert_eq!(seen["counts"]["/torso/inputs"], steps);
+    assert_eq!(seen["counts"]["/torso/loop"], 1);
+    let replay = torso(&["replay", "--input", log.to_str().unwrap()]);
+    assert!(ok(&replay).contains("bit for bit"));
+    assert!(
+        !text(&replay.stderr).contains("warning"),
+        "{}",
+        text(&replay.stderr)
+    );
+}
+
+#[test]
+fn saf_4_a_bar_imu_that_falls_silent_mid_run_latches_a_fault_and_stops_the_device() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = dir.path().join("world.toml");
+    std::fs::write(&world, "[faults]\nbar_imu_dropout_at_s = 4.0\n").unwrap();
+    let log = dir.path().join("saf4.mcap");
+    let csv = dir.path().join("saf4.csv");
+    let out = ok(&torso(&[
+        "run",
+        "--world",
+        world.to_str().unwrap(),
+        "--duration",
+        "7",
+        "--log",
+        log.to_str().unwrap(),
+    ]));
+    assert!(out.contains("final state: fault"), "{out}");
+    assert!(out.contains("SAF-4"), "{out}");
+    ok(&torso(&[
+        "replay",
+        "--input",
+        log.to_str().unwrap(),
+        "--output",
+        csv.to_str().unwrap(),
+    ]));
+    let seen = python_reads(&log, Some(&csv));
+    assert_eq!(seen["last_command"], serde_json::json!([0.0, 0.0]));
+    assert!(seen["states"].as_array().unwrap().contains(&"fault".into()));
+    assert!(
+        seen["moving_commands"].as_u64().unwrap() > 50,
+        "it drove first"
+    );
+    // The replayed rows show the fault with its rule, and the command ramps down, not jumps.
+    let body = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = body
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let first = rows
+        .iter()
+        .position(|r| r[1] == "fault")
+        .expect("a fault row");
+    assert_eq!(rows[first][9], "SAF-4");
+    let v_before: f64 = rows[first - 1][2].parse().unwrap();
+    let v_at: f64 = rows[first][2].parse().unwrap();
+    assert!(v_before > 0.05, "it was moving when the IMU fell silent");
+    assert!(
+        v_at > 0.0 && v_at < v_before,
+        "a controlled stop: {v_before} then {v_at}"
+    );
+}
+
+#[test]
+fn a_log_cut_off_by_a_crash_replays_up_to_its_last_complete_step_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("full.mcap");
+    let out = ok(&torso(&[
+        "run",
+        "--duration",
+        "3",
+        "--log",
+        log.to_str().unwrap(),
+    ]));
+    let steps = steps_of(&out);
+    let bytes = std::fs::read(&log).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let r = torso(&["replay", "--input", cut.to_str().unwrap()]);
+    let said = ok(&r);
+    let err = text(&r.stderr);
+    assert!(err.contains("warning") && err.contains("cut.mcap"), "{err}");
+    let n: u64 = said
+        .split("all ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .expect("a count");
+    assert!(n > 0 && n < steps, "{n} of {steps}");
+}
+
+#[test]
+fn broken_inputs_are_refused_with_a_message_that_names_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, b"this is not a log").unwrap();
+    let j = junk.to_str().unwrap();
+    let missing = dir.path().join("missing.mcap");
+    let m = missing.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["run", "--source", "warp"],
+            "expected sim, emulated, hardware or replay",
+        ),
+        (
+            &["run", "--source", "replay"],
+            "--source replay needs the log",
+        ),
+        (&["run", "--source", "sim", "x.mcap"], "takes no file"),
+        (&["run", "--rate", "1000"], "at most 400 Hz"),
+        (&["run", "--duration", "0"], "positive number of seconds"),
+        (&["run", "--source", "replay", m], "missing.mcap"),
+        (&["run", "--source", "replay", j], "not a readable MCAP log"),
+        (&["replay", "--input", j], "not a readable MCAP log"),
+        (&["replay", "--input", m], "missing.mcap"),
+    ];
+    for (args, expect) in cases {
+        let o = torso(args);
+        let err = text(&o.stderr);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(err.contains(expect), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
