@@ -50,6 +50,66 @@ pub enum FileError {
         /// Which key and what was expected.
         source: ConfigError,
     },
+    /// A `[hardware]` value is out of range or inconsistent.
+    #[error("{path}: {source}")]
+    Hardware {
+        /// The file.
+        path: PathBuf,
+        /// Which key and what was expected.
+        source: crate::hardware::HardwareError,
+    },
+}
+
+/// The whole `torso.toml` as the runtime reads it: the controller's sections (the core's
+/// [`DeviceConfig`]) and the runtime's own (`[hardware]`). Each field is one section of
+/// `DeviceConfig`, so the two cannot drift apart without a compile error in [`split`].
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+#[derive(Default)]
+struct TorsoToml {
+    fsr: torso_core::config::FsrSection,
+    imu: torso_core::config::ImuSection,
+    mapping: torso_core::config::MappingSection,
+    safety: torso_core::config::SafetySection,
+    #[serde(rename = "loop")]
+    control_loop: torso_core::config::LoopSection,
+    joystick: torso_core::config::JoystickSection,
+    hardware: Option<crate::hardware::HardwareSection>,
+}
+
+fn split(t: TorsoToml) -> (DeviceConfig, Option<crate::hardware::HardwareSection>) {
+    (
+        DeviceConfig {
+            fsr: t.fsr,
+            imu: t.imu,
+            mapping: t.mapping,
+            safety: t.safety,
+            control_loop: t.control_loop,
+            joystick: t.joystick,
+        },
+        t.hardware,
+    )
+}
+
+fn from_text(path: &Path, text: &str) -> Result<LoadedConfig, FileError> {
+    let (file, hardware) = split(parse::<TorsoToml>(path, text)?);
+    let device = file.validate().map_err(|source| FileError::Invalid {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if let Some(h) = &hardware {
+        h.validate(device.fsr_count())
+            .map_err(|source| FileError::Hardware {
+                path: path.to_path_buf(),
+                source,
+            })?;
+    }
+    Ok(LoadedConfig {
+        file,
+        device,
+        hardware,
+        path: Some(path.to_path_buf()),
+    })
 }
 
 /// A device configuration as read from a file (or the built-in defaults).
@@ -59,6 +119,8 @@ pub struct LoadedConfig {
     pub file: DeviceConfig,
     /// The validated SI parameters.
     pub device: Device,
+    /// `[hardware]`, when the file has one.
+    pub hardware: Option<crate::hardware::HardwareSection>,
     /// Where it came from (`None` for the built-in defaults).
     pub path: Option<PathBuf>,
 }
@@ -143,33 +205,16 @@ pub fn load_config(path: Option<&Path>) -> Result<LoadedConfig, FileError> {
         return Ok(LoadedConfig {
             file,
             device,
+            hardware: None,
             path: None,
         });
     };
-    let file: DeviceConfig = parse(path, &read(path)?)?;
-    let device = file.validate().map_err(|source| FileError::Invalid {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    Ok(LoadedConfig {
-        file,
-        device,
-        path: Some(path.to_path_buf()),
-    })
+    from_text(path, &read(path)?)
 }
 
 /// A device configuration from TOML text (a log's copy); `label` names it in errors.
 pub fn config_from_text(label: &Path, text: &str) -> Result<LoadedConfig, FileError> {
-    let file: DeviceConfig = parse(label, text)?;
-    let device = file.validate().map_err(|source| FileError::Invalid {
-        path: label.to_path_buf(),
-        source,
-    })?;
-    Ok(LoadedConfig {
-        file,
-        device,
-        path: Some(label.to_path_buf()),
-    })
+    from_text(label, text)
 }
 
 /// A rider profile from TOML text (a log's copy), not yet validated; `label` names it in errors.
@@ -209,9 +254,25 @@ pub fn profile_toml(profile: &ProfileFile) -> String {
     toml::to_string(profile).unwrap_or_else(|e| format!("# not representable as TOML: {e}\n"))
 }
 
-/// A device configuration as TOML text, every key filled in (what a log records).
-pub fn config_toml(config: &torso_core::config::DeviceConfig) -> String {
-    toml::to_string(config).unwrap_or_else(|e| format!("# not representable as TOML: {e}\n"))
+/// A device configuration as TOML text, every key filled in, with its `[hardware]` when it has
+/// one (what a log records).
+pub fn config_toml(config: &LoadedConfig) -> String {
+    let mut text = toml::to_string(&config.file)
+        .unwrap_or_else(|e| format!("# not representable as TOML: {e}\n"));
+    if let Some(h) = &config.hardware {
+        #[derive(serde::Serialize)]
+        struct Wrap<'a> {
+            hardware: &'a crate::hardware::HardwareSection,
+        }
+        match toml::to_string(&Wrap { hardware: h }) {
+            Ok(t) => {
+                text.push('\n');
+                text.push_str(&t);
+            }
+            Err(e) => text.push_str(&format!("# [hardware] not representable as TOML: {e}\n")),
+        }
+    }
+    text
 }
 
 /// [`save_profile`] up to the rename: the profile is written to a temporary file beside `path`
@@ -294,7 +355,7 @@ impl Drop for Staged {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML};
+    use crate::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML, HARDWARE_CONFIG_TOML};
 
     fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
         let p = dir.join(name);
@@ -308,6 +369,41 @@ mod tests {
         assert_eq!(parsed, DeviceConfig::default());
         let profile: ProfileFile = toml::from_str(EXAMPLE_PROFILE_TOML).unwrap();
         assert_eq!(profile, ProfileFile::neutral(5));
+    }
+
+    #[test]
+    fn the_hardware_template_parses_to_the_hardware_defaults_beside_the_device_defaults() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = format!("{DEFAULT_CONFIG_TOML}{HARDWARE_CONFIG_TOML}");
+        let p = write(dir.path(), "t.toml", &text);
+        let c = load_config(Some(&p)).unwrap();
+        assert_eq!(c.file, DeviceConfig::default());
+        assert_eq!(
+            c.hardware,
+            Some(crate::hardware::HardwareSection::default())
+        );
+        // Written into a log and read back, it is the same configuration.
+        let again = config_from_text(&p, &config_toml(&c)).unwrap();
+        assert_eq!(again.file, c.file);
+        assert_eq!(again.hardware, c.hardware);
+    }
+
+    #[test]
+    fn a_bad_hardware_value_names_the_file_and_the_dotted_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(
+            dir.path(),
+            "t.toml",
+            "[hardware.drive]\nmode = \"wheels\"\nmax_rpm = 5000.0\n",
+        );
+        let e = load_config(Some(&p)).unwrap_err().to_string();
+        assert!(
+            e.contains("t.toml") && e.contains("hardware.drive.max_rpm"),
+            "{e}"
+        );
+        let p = write(dir.path(), "u.toml", "[hardware]\nspi_sped_hz = 5\n");
+        let e = load_config(Some(&p)).unwrap_err().to_string();
+        assert!(e.contains("u.toml") && e.contains("spi_sped_hz"), "{e}");
     }
 
     #[test]

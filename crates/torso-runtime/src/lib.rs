@@ -8,6 +8,7 @@
 
 pub mod files;
 pub mod frames;
+pub mod hardware;
 pub mod log;
 pub mod replay;
 pub mod rt;

@@ -60,6 +60,57 @@ deadzone = 0.05                  # fraction of full deflection, in [0, 0.5]
 gate = "circle"                  # "circle" | "square"
 "#;
 
+/// The `[hardware]` section with its defaults, for `torso config default --hardware` (appended to
+/// [`DEFAULT_CONFIG_TOML`]). Only `torso run --source hardware` needs it.
+pub const HARDWARE_CONFIG_TOML: &str = r#"
+[hardware]
+# The Waveshare High-Precision AD/DA board (ADS1256 ADC + DAC8532 DAC) on one SPI bus, both chip
+# selects driven from GPIO. Line numbers are line offsets on `gpiochip`: the defaults below are
+# the board's Raspberry Pi (BCM) numbers. On a Jetson they are different: look them up for the
+# header pins (11 DRDY, 12 RESET, 15 ADS CS, 16 DAC CS) with `gpioinfo`, and enable SPI on the
+# header with Jetson-IO first.
+spi_device = "/dev/spidev0.0"
+spi_speed_hz = 1000000          # at most 1920000 (f_CLKIN / 4 of the ADS1256)
+gpiochip = "/dev/gpiochip0"
+drdy_line = 17                  # ADS1256 DRDY (input, active low)
+reset_line = 18                 # ADS1256 RESET
+ads_cs_line = 22                # ADS1256 chip select
+dac_cs_line = 23                # DAC8532 chip select
+button_line = 5                 # the onboard button (calibration gestures, SAF-8 reset)
+button_active_low = true
+led_line = 6                    # status LED
+adc_channels = [0, 1, 2, 3, 4]  # ADC input (AIN0-7, against AINCOM) of each FSR, left to right
+adc_pga = 1                     # 1, 2, 4, ..., 64
+adc_rate_sps = 2000.0           # one of the ADS1256 rates (30000 ... 2.5)
+adc_vref = 2.5                  # V; 5 V full scale at gain 1
+adc_drdy_timeout_s = 0.02       # DRDY not falling for this long: the ADC is stalled (SAF-4)
+imu_bar_port = "/dev/rfcomm0"   # LPMS-B2 on the bar (`rfcomm bind 0 MAC 1`)
+imu_base_port = "/dev/rfcomm1"  # LPMS-B2 on the base
+imu_baud = 115200               # ignored by Bluetooth SPP
+imu_rate_hz = 100               # 5, 10, 25, 50, 100, 200 or 400
+
+[hardware.drive]
+# How (v, w) reaches the YAMAHA JWX1: "joystick" emulates its joystick on the two DAC channels
+# (A forward, B turn: centre + span x command / max); "wheels" sends wheel speeds (A left,
+# B right, magnitude in mV per rpm) with two direction lines.
+mode = "joystick"
+dac_vref = 5.0
+v_centre_volts = 2.5
+v_span_volts = 1.0
+w_centre_volts = 2.5
+w_span_volts = 1.0
+invert_v = false
+invert_w = false
+track_width_m = 0.55            # wheels: distance between the drive wheels
+wheel_radius_m = 0.15
+mv_per_rpm = 4.166666666666667  # wheels: 5000 mV for 1200 rpm
+max_rpm = 1200.0
+left_dir_line = 24
+right_dir_line = 25
+reverse_high = true             # a direction line high means reverse
+watchdog_s = 0.1                # the loop silent this long: the drive goes neutral
+"#;
+
 /// An example rider profile (SPEC §6) for five sensors: zero offsets, unit weights.
 pub const EXAMPLE_PROFILE_TOML: &str = r#"# A rider profile, written by calibration (or by hand for tests).
 [calibration]

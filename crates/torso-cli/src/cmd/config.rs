@@ -6,7 +6,8 @@ use anyhow::Result;
 use clap::Subcommand;
 use std::path::PathBuf;
 use torso_core::deg_from_rad as deg;
-use torso_runtime::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML};
+use torso_runtime::hardware::DriveMode;
+use torso_runtime::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML, HARDWARE_CONFIG_TOML};
 
 /// `torso config` subcommands.
 #[derive(Subcommand)]
@@ -16,6 +17,9 @@ pub enum ConfigCmd {
         /// Print an example rider profile instead.
         #[arg(long)]
         profile: bool,
+        /// Include the `[hardware]` section (the wiring `torso run --source hardware` needs).
+        #[arg(long, conflicts_with = "profile")]
+        hardware: bool,
     },
     /// Validate a torso.toml (and optionally a rider profile) and explain the values in force.
     Check {
@@ -30,8 +34,16 @@ pub enum ConfigCmd {
 /// Runs a `torso config` subcommand.
 pub fn run(cmd: ConfigCmd) -> Result<()> {
     match cmd {
-        ConfigCmd::Default { profile: false } => print!("{DEFAULT_CONFIG_TOML}"),
-        ConfigCmd::Default { profile: true } => print!("{EXAMPLE_PROFILE_TOML}"),
+        ConfigCmd::Default {
+            profile: false,
+            hardware,
+        } => {
+            print!("{DEFAULT_CONFIG_TOML}");
+            if hardware {
+                print!("{HARDWARE_CONFIG_TOML}");
+            }
+        }
+        ConfigCmd::Default { profile: true, .. } => print!("{EXAMPLE_PROFILE_TOML}"),
         ConfigCmd::Check { file, profile } => {
             let args = DeviceArgs {
                 config: Some(file.clone()),
@@ -92,6 +104,81 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
                 s.max_dt_s,
                 d.rate_hz
             );
+            match &cfg.hardware {
+                None => println!(
+                    "  hardware: no [hardware] section (torso run --source hardware needs one)"
+                ),
+                Some(h) => {
+                    println!(
+                        "  hardware: AD/DA board on {} at {} Hz; lines on {}: DRDY {}, RESET {}, ADS CS {}, DAC CS {}, button {}{}, LED {}",
+                        h.spi_device,
+                        h.spi_speed_hz,
+                        h.gpiochip,
+                        h.drdy_line,
+                        h.reset_line,
+                        h.ads_cs_line,
+                        h.dac_cs_line,
+                        h.button_line,
+                        if h.button_active_low {
+                            " (active low)"
+                        } else {
+                            ""
+                        },
+                        h.led_line
+                    );
+                    let fsrs: Vec<String> = h
+                        .adc_channels
+                        .iter()
+                        .enumerate()
+                        .map(|(i, c)| format!("FSR{} AIN{c}", i + 1))
+                        .collect();
+                    println!(
+                        "  ADC: {}; gain {}, {} samples/s, Vref {} V (full scale {} V); stalled after {} s without DRDY",
+                        fsrs.join(", "),
+                        h.adc_pga,
+                        h.adc_rate_sps,
+                        h.adc_vref,
+                        2.0 * h.adc_vref / f64::from(h.adc_pga),
+                        h.adc_drdy_timeout_s
+                    );
+                    println!(
+                        "  IMUs: bar {}, base {}, streaming at {} Hz",
+                        h.imu_bar_port, h.imu_base_port, h.imu_rate_hz
+                    );
+                    let dr = &h.drive;
+                    match dr.mode {
+                        DriveMode::Joystick => println!(
+                            "  drive: joystick emulation, DAC A forward {} V +/- {} V{}, DAC B turn {} V +/- {} V{}; neutral {} V / {} V",
+                            dr.v_centre_volts,
+                            dr.v_span_volts,
+                            if dr.invert_v { " (inverted)" } else { "" },
+                            dr.w_centre_volts,
+                            dr.w_span_volts,
+                            if dr.invert_w { " (inverted)" } else { "" },
+                            dr.v_centre_volts,
+                            dr.w_centre_volts
+                        ),
+                        DriveMode::Wheels => println!(
+                            "  drive: wheel speeds, DAC A left / B right at {:.3} mV per rpm up to {} rpm ({:.2} m/s at radius {} m), direction lines {} / {} (high = {}); neutral 0 V",
+                            dr.mv_per_rpm,
+                            dr.max_rpm,
+                            dr.max_rpm * std::f64::consts::TAU / 60.0 * dr.wheel_radius_m,
+                            dr.wheel_radius_m,
+                            dr.left_dir_line,
+                            dr.right_dir_line,
+                            if dr.reverse_high {
+                                "reverse"
+                            } else {
+                                "forward"
+                            }
+                        ),
+                    }
+                    println!(
+                        "  watchdog: neutral output when the loop has not run for {} s",
+                        dr.watchdog_s
+                    );
+                }
+            }
             if let Some(p) = profile {
                 let pr = mapping.profile();
                 println!("{}: valid for this device", p.display());

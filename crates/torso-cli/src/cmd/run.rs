@@ -193,7 +193,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         Some(path) => Some(Logger::create(
             path,
             &ConfigMsg {
-                config_toml: config_toml(&cfg.file),
+                config_toml: config_toml(&cfg),
                 profile_toml: profile.as_ref().map(profile_toml),
                 source: source.name().to_string(),
                 rate_hz: device.rate_hz,

@@ -1,0 +1,428 @@
+//! `[hardware]` of `torso.toml`: how the paper's device is wired (the Waveshare AD/DA board on
+//! one SPI bus with GPIO chip selects, the button and LED lines, the LPMS-B2 serial ports, the
+//! drive output to the YAMAHA JWX1 and its watchdog). Only `torso run --source hardware` uses
+//! it; `--source emulated` takes the same settings for the emulated chips. Line numbers are
+//! gpiochip line offsets of *your* board: the defaults are the Waveshare board's Raspberry Pi
+//! (BCM) numbers, which are not the Jetson's.
+
+use serde::{Deserialize, Serialize};
+
+/// The ADS1256 data rates (samples/s) the chip offers.
+pub const ADS1256_RATES: [f64; 16] = [
+    30000.0, 15000.0, 7500.0, 3750.0, 2000.0, 1000.0, 500.0, 100.0, 60.0, 50.0, 30.0, 25.0, 15.0,
+    10.0, 5.0, 2.5,
+];
+
+/// The LPMS-B2 stream rates (Hz).
+pub const LPMS_RATES: [u32; 7] = [5, 10, 25, 50, 100, 200, 400];
+
+/// `[hardware]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HardwareSection {
+    /// The spidev device of the header's SPI bus.
+    pub spi_device: String,
+    /// SPI clock (Hz); the ADS1256 takes at most 1.92 MHz with its 7.68 MHz crystal.
+    pub spi_speed_hz: u32,
+    /// The GPIO character device.
+    pub gpiochip: String,
+    /// ADS1256 DRDY line (input, active low).
+    pub drdy_line: u32,
+    /// ADS1256 RESET line.
+    pub reset_line: u32,
+    /// ADS1256 chip-select line.
+    pub ads_cs_line: u32,
+    /// DAC8532 chip-select line.
+    pub dac_cs_line: u32,
+    /// The onboard button's line.
+    pub button_line: u32,
+    /// The button reads low when pressed (a pull-up and a switch to ground).
+    pub button_active_low: bool,
+    /// The status LED's line.
+    pub led_line: u32,
+    /// ADC input (AIN0–AIN7, single-ended against AINCOM) of each FSR, in `fsr.locations`
+    /// order.
+    pub adc_channels: Vec<u8>,
+    /// ADC programmable gain (1, 2, 4, ..., 64).
+    pub adc_pga: u8,
+    /// ADC data rate (samples/s), one of the chip's rates.
+    pub adc_rate_sps: f64,
+    /// ADC reference voltage (V); the board's is 2.5 V (5 V full scale at gain 1).
+    pub adc_vref: f64,
+    /// How long to wait for DRDY before the ADC counts as stalled (s).
+    pub adc_drdy_timeout_s: f64,
+    /// Serial port of the bar IMU (an `rfcomm bind` TTY).
+    pub imu_bar_port: String,
+    /// Serial port of the base IMU.
+    pub imu_base_port: String,
+    /// IMU serial baud rate (Bluetooth SPP ignores it).
+    pub imu_baud: u32,
+    /// IMU stream rate (Hz): 5, 10, 25, 50, 100, 200 or 400.
+    pub imu_rate_hz: u32,
+    /// The drive output.
+    pub drive: DriveSection,
+}
+
+impl Default for HardwareSection {
+    fn default() -> Self {
+        HardwareSection {
+            spi_device: "/dev/spidev0.0".into(),
+            spi_speed_hz: 1_000_000,
+            gpiochip: "/dev/gpiochip0".into(),
+            drdy_line: 17,
+            reset_line: 18,
+            ads_cs_line: 22,
+            dac_cs_line: 23,
+            button_line: 5,
+            button_active_low: true,
+            led_line: 6,
+            adc_channels: vec![0, 1, 2, 3, 4],
+            adc_pga: 1,
+            adc_rate_sps: 2000.0,
+            adc_vref: 2.5,
+            adc_drdy_timeout_s: 0.02,
+            imu_bar_port: "/dev/rfcomm0".into(),
+            imu_base_port: "/dev/rfcomm1".into(),
+            imu_baud: 115_200,
+            imu_rate_hz: 100,
+            drive: DriveSection::default(),
+        }
+    }
+}
+
+/// How `(v, w)` reaches the JWX1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveMode {
+    /// Joystick emulation: DAC A carries the forward axis, DAC B the turn axis, each as centre
+    /// plus span times the normalised command.
+    Joystick,
+    /// Wheel speeds: DAC A/B carry the left/right wheel speed magnitude, two GPIO lines the
+    /// directions.
+    Wheels,
+}
+
+/// `[hardware.drive]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DriveSection {
+    /// `joystick` or `wheels`.
+    pub mode: DriveMode,
+    /// DAC reference (V): codes span 0 to this.
+    pub dac_vref: f64,
+    /// Joystick: forward-axis centre (V).
+    pub v_centre_volts: f64,
+    /// Joystick: forward-axis span (V) at full command.
+    pub v_span_volts: f64,
+    /// Joystick: turn-axis centre (V).
+    pub w_centre_volts: f64,
+    /// Joystick: turn-axis span (V) at full command.
+    pub w_span_volts: f64,
+    /// Joystick: the forward axis reads reversed.
+    pub invert_v: bool,
+    /// Joystick: the turn axis reads reversed.
+    pub invert_w: bool,
+    /// Wheels: track width (m).
+    pub track_width_m: f64,
+    /// Wheels: wheel radius (m).
+    pub wheel_radius_m: f64,
+    /// Wheels: millivolts per rpm (5000 mV for 1200 rpm).
+    pub mv_per_rpm: f64,
+    /// Wheels: the highest wheel speed sent (rpm).
+    pub max_rpm: f64,
+    /// Wheels: left direction line.
+    pub left_dir_line: u32,
+    /// Wheels: right direction line.
+    pub right_dir_line: u32,
+    /// Wheels: a direction line high means reverse.
+    pub reverse_high: bool,
+    /// The watchdog puts the drive in neutral when the loop has not run for this long (s).
+    pub watchdog_s: f64,
+}
+
+impl Default for DriveSection {
+    fn default() -> Self {
+        DriveSection {
+            mode: DriveMode::Joystick,
+            dac_vref: 5.0,
+            v_centre_volts: 2.5,
+            v_span_volts: 1.0,
+            w_centre_volts: 2.5,
+            w_span_volts: 1.0,
+            invert_v: false,
+            invert_w: false,
+            track_width_m: 0.55,
+            wheel_radius_m: 0.15,
+            mv_per_rpm: 5000.0 / 1200.0,
+            max_rpm: 1200.0,
+            left_dir_line: 24,
+            right_dir_line: 25,
+            reverse_high: true,
+            watchdog_s: 0.1,
+        }
+    }
+}
+
+/// A `[hardware]` value out of range: the dotted key and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{key}`: expected {expected}, found {found}")]
+pub struct HardwareError {
+    /// The dotted key.
+    pub key: String,
+    /// What it should be.
+    pub expected: String,
+    /// What it is.
+    pub found: String,
+}
+
+fn need(
+    ok: bool,
+    key: &str,
+    expected: &str,
+    found: impl std::fmt::Display,
+) -> Result<(), HardwareError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(HardwareError {
+            key: format!("hardware.{key}"),
+            expected: expected.into(),
+            found: found.to_string(),
+        })
+    }
+}
+
+impl HardwareSection {
+    /// Checks every value; `fsr_count` is the number of FSRs in `fsr.locations`.
+    pub fn validate(&self, fsr_count: usize) -> Result<(), HardwareError> {
+        need(
+            !self.spi_device.is_empty(),
+            "spi_device",
+            "a spidev path",
+            "\"\"",
+        )?;
+        need(
+            (1_000..=1_920_000).contains(&self.spi_speed_hz),
+            "spi_speed_hz",
+            "1000 to 1920000 (the ADS1256 takes at most f_CLKIN/4)",
+            self.spi_speed_hz,
+        )?;
+        need(
+            !self.gpiochip.is_empty(),
+            "gpiochip",
+            "a gpiochip path",
+            "\"\"",
+        )?;
+        let lines = [
+            ("drdy_line", self.drdy_line),
+            ("reset_line", self.reset_line),
+            ("ads_cs_line", self.ads_cs_line),
+            ("dac_cs_line", self.dac_cs_line),
+            ("button_line", self.button_line),
+            ("led_line", self.led_line),
+        ];
+        let mut used: Vec<(&str, u32)> = lines.to_vec();
+        if self.drive.mode == DriveMode::Wheels {
+            used.push(("drive.left_dir_line", self.drive.left_dir_line));
+            used.push(("drive.right_dir_line", self.drive.right_dir_line));
+        }
+        for (i, (k, l)) in used.iter().enumerate() {
+            if let Some((other, _)) = used[..i].iter().find(|(_, m)| m == l) {
+                return Err(HardwareError {
+                    key: format!("hardware.{k}"),
+                    expected: format!("a line not already used by hardware.{other}"),
+                    found: l.to_string(),
+                });
+            }
+        }
+        need(
+            self.adc_channels.len() == fsr_count,
+            "adc_channels",
+            &format!("one ADC input per FSR ({fsr_count}, as fsr.locations)"),
+            format!("{} inputs", self.adc_channels.len()),
+        )?;
+        for (i, &c) in self.adc_channels.iter().enumerate() {
+            need(c <= 7, &format!("adc_channels[{i}]"), "an input 0 to 7", c)?;
+            if self.adc_channels[..i].contains(&c) {
+                return Err(HardwareError {
+                    key: format!("hardware.adc_channels[{i}]"),
+                    expected: "each input once".into(),
+                    found: format!("{c} again"),
+                });
+            }
+        }
+        need(
+            matches!(self.adc_pga, 1 | 2 | 4 | 8 | 16 | 32 | 64),
+            "adc_pga",
+            "1, 2, 4, 8, 16, 32 or 64",
+            self.adc_pga,
+        )?;
+        need(
+            ADS1256_RATES.contains(&self.adc_rate_sps),
+            "adc_rate_sps",
+            "one of 30000, 15000, 7500, 3750, 2000, 1000, 500, 100, 60, 50, 30, 25, 15, 10, 5, 2.5",
+            self.adc_rate_sps,
+        )?;
+        need(
+            self.adc_vref > 0.0 && self.adc_vref <= 2.6,
+            "adc_vref",
+            "a reference above 0 and at most 2.6 V",
+            self.adc_vref,
+        )?;
+        need(
+            self.adc_drdy_timeout_s > 0.0 && self.adc_drdy_timeout_s <= 1.0,
+            "adc_drdy_timeout_s",
+            "above 0 and at most 1 s",
+            self.adc_drdy_timeout_s,
+        )?;
+        need(
+            !self.imu_bar_port.is_empty(),
+            "imu_bar_port",
+            "a serial port path",
+            "\"\"",
+        )?;
+        need(
+            !self.imu_base_port.is_empty(),
+            "imu_base_port",
+            "a serial port path",
+            "\"\"",
+        )?;
+        need(
+            self.imu_bar_port != self.imu_base_port,
+            "imu_base_port",
+            "a port other than imu_bar_port",
+            &self.imu_base_port,
+        )?;
+        need(
+            LPMS_RATES.contains(&self.imu_rate_hz),
+            "imu_rate_hz",
+            "5, 10, 25, 50, 100, 200 or 400",
+            self.imu_rate_hz,
+        )?;
+        let d = &self.drive;
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        need(
+            pos(d.dac_vref) && d.dac_vref <= 5.5,
+            "drive.dac_vref",
+            "above 0 and at most 5.5 V",
+            d.dac_vref,
+        )?;
+        need(
+            pos(d.watchdog_s) && d.watchdog_s <= 1.0,
+            "drive.watchdog_s",
+            "above 0 and at most 1 s",
+            d.watchdog_s,
+        )?;
+        match d.mode {
+            DriveMode::Joystick => {
+                for (k, c, s) in [
+                    ("drive.v_span_volts", d.v_centre_volts, d.v_span_volts),
+                    ("drive.w_span_volts", d.w_centre_volts, d.w_span_volts),
+                ] {
+                    need(
+                        pos(s) && c - s >= 0.0 && c + s <= d.dac_vref,
+                        k,
+                        "a span above 0 that keeps centre ± span within 0 V and drive.dac_vref",
+                        s,
+                    )?;
+                }
+            }
+            DriveMode::Wheels => {
+                need(
+                    pos(d.track_width_m),
+                    "drive.track_width_m",
+                    "above 0",
+                    d.track_width_m,
+                )?;
+                need(
+                    pos(d.wheel_radius_m),
+                    "drive.wheel_radius_m",
+                    "above 0",
+                    d.wheel_radius_m,
+                )?;
+                need(
+                    pos(d.mv_per_rpm),
+                    "drive.mv_per_rpm",
+                    "above 0",
+                    d.mv_per_rpm,
+                )?;
+                need(
+                    pos(d.max_rpm) && d.max_rpm * d.mv_per_rpm / 1000.0 <= d.dac_vref,
+                    "drive.max_rpm",
+                    "above 0, with max_rpm × mv_per_rpm within drive.dac_vref",
+                    d.max_rpm,
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_valid_for_five_fsrs_and_not_for_four() {
+        let h = HardwareSection::default();
+        assert_eq!(h.validate(5), Ok(()));
+        let e = h.validate(4).unwrap_err();
+        assert_eq!(e.key, "hardware.adc_channels");
+    }
+
+    #[test]
+    fn each_bad_value_names_its_key() {
+        let cases: Vec<(Box<dyn Fn(&mut HardwareSection)>, &str)> = vec![
+            (
+                Box::new(|h| h.spi_speed_hz = 4_000_000),
+                "hardware.spi_speed_hz",
+            ),
+            (Box::new(|h| h.led_line = h.drdy_line), "hardware.led_line"),
+            (
+                Box::new(|h| h.adc_channels[2] = 9),
+                "hardware.adc_channels[2]",
+            ),
+            (
+                Box::new(|h| h.adc_channels[3] = 0),
+                "hardware.adc_channels[3]",
+            ),
+            (Box::new(|h| h.adc_pga = 3), "hardware.adc_pga"),
+            (
+                Box::new(|h| h.adc_rate_sps = 1234.0),
+                "hardware.adc_rate_sps",
+            ),
+            (Box::new(|h| h.imu_rate_hz = 60), "hardware.imu_rate_hz"),
+            (
+                Box::new(|h| h.imu_base_port = h.imu_bar_port.clone()),
+                "hardware.imu_base_port",
+            ),
+            (
+                Box::new(|h| h.drive.v_span_volts = 3.0),
+                "hardware.drive.v_span_volts",
+            ),
+            (
+                Box::new(|h| h.drive.watchdog_s = 0.0),
+                "hardware.drive.watchdog_s",
+            ),
+            (
+                Box::new(|h| {
+                    h.drive.mode = DriveMode::Wheels;
+                    h.drive.left_dir_line = h.button_line;
+                }),
+                "hardware.drive.left_dir_line",
+            ),
+            (
+                Box::new(|h| {
+                    h.drive.mode = DriveMode::Wheels;
+                    h.drive.max_rpm = 2000.0;
+                }),
+                "hardware.drive.max_rpm",
+            ),
+        ];
+        for (break_it, key) in cases {
+            let mut h = HardwareSection::default();
+            break_it(&mut h);
+            assert_eq!(h.validate(5).map_err(|e| e.key), Err(key.to_string()));
+        }
+    }
+}
