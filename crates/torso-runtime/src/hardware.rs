@@ -372,7 +372,8 @@ mod tests {
 
     #[test]
     fn each_bad_value_names_its_key() {
-        let cases: Vec<(Box<dyn Fn(&mut HardwareSection)>, &str)> = vec![
+        type Break = Box<dyn Fn(&mut HardwareSection)>;
+        let cases: Vec<(Break, &str)> = vec![
             (
                 Box::new(|h| h.spi_speed_hz = 4_000_000),
                 "hardware.spi_speed_hz",
