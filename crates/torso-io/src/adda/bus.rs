@@ -6,23 +6,6 @@
 //! a transaction whole when the ADC is read on the control thread while the watchdog
 //! thread writes the DAC.
 //!
-//! ```
-//! use std::sync::Mutex;
-//! use torso_io::adda::{ads1256, board, emu};
-//!
-//! // Any SpiBus and OutputPins; here the emulated board.
-//! let hw = emu::Emulator::new(emu::EmuConfig::default());
-//! let bus = Mutex::new(hw.bus);
-//! let mut b = board(&bus, hw.ads_cs, hw.dac_cs, hw.drdy, hw.reset, emu::InstantDelay,
-//!                   ads1256::Config::default(), 5.0)?;
-//! b.adc.init()?;
-//! hw.inputs.set_volts(0, 1.25);
-//! let code = b.adc.read_channel(0)?;
-//! assert!((b.adc.code_to_volts(code) - 1.25).abs() < 1e-5);
-//! b.dac.set_volts(torso_io::adda::Channel::A, 2.5)?;
-//! # Ok::<(), Box<dyn std::error::Error>>(())
-//! ```
-//!
 //! For a `'static` board (needed to hand the DAC to the [`Watchdog`](crate::adda::Watchdog)
 //! thread) put the bus in [`leak_bus`].
 
@@ -68,6 +51,24 @@ pub enum BoardError<CE> {
 
 /// Builds both drivers on `bus`: the ADS1256 on `ads_cs` with `drdy` and `rst`, the DAC8532
 /// on `dac_cs` with reference `dac_vref_volts`. Both chip selects are driven high first.
+///
+/// ```
+/// use std::sync::Mutex;
+/// use torso_io::adda::{ads1256, board, emu};
+///
+/// // Any SpiBus and OutputPins; here the emulated board.
+/// let hw = emu::Emulator::new(emu::EmuConfig::default());
+/// let bus = Mutex::new(hw.bus);
+/// let mut b = board(&bus, hw.ads_cs, hw.dac_cs, hw.drdy, hw.reset, emu::InstantDelay,
+///                   ads1256::Config::default(), 5.0)?;
+/// b.adc.init()?;
+/// hw.inputs.set_volts(0, 1.25);
+/// let code = b.adc.read_channel(0)?;
+/// assert!((b.adc.code_to_volts(code) - 1.25).abs() < 1e-5);
+/// b.dac.set_volts(torso_io::adda::Channel::A, 2.5)?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
 #[allow(clippy::too_many_arguments)] // one argument per board line
 pub fn board<'a, BUS, CS, DRDY, RST, D>(
     bus: &'a Mutex<BUS>,
