@@ -7,14 +7,20 @@ use torso_io::lpbus::{Decoder, DecoderStats, EncodeError, Frame, FrameError, enc
 fn decode_chunked(dec: &mut Decoder, bytes: &[u8], chunk: usize) -> Vec<Result<Frame, FrameError>> {
     let mut out = Vec::new();
     for c in bytes.chunks(chunk) {
-        assert_eq!(dec.push(c), c.len(), "push must take a small chunk after a drain");
+        assert_eq!(
+            dec.push(c),
+            c.len(),
+            "push must take a small chunk after a drain"
+        );
         out.extend(dec.by_ref());
     }
     out
 }
 
 // GOTO_STREAM_MODE (7) to sensor 1, no data: LRC = 0x01 + 0x07 = 0x08.
-const STREAM_MODE: [u8; 11] = [0x3A, 0x01, 0x00, 0x07, 0x00, 0x00, 0x00, 0x08, 0x00, 0x0D, 0x0A];
+const STREAM_MODE: [u8; 11] = [
+    0x3A, 0x01, 0x00, 0x07, 0x00, 0x00, 0x00, 0x08, 0x00, 0x0D, 0x0A,
+];
 // SET_STREAM_FREQ (11) 100 Hz to sensor 1: LRC = 0x01 + 0x0B + 0x04 + 0x64 = 0x74.
 const FREQ_100: [u8; 15] = [
     0x3A, 0x01, 0x00, 0x0B, 0x00, 0x04, 0x00, 0x64, 0x00, 0x00, 0x00, 0x74, 0x00, 0x0D, 0x0A,
@@ -51,7 +57,10 @@ fn lrc_wraps_at_16_bits() {
 fn oversize_data_is_an_encode_error_not_a_panic() {
     let f = Frame::new(1, 9, vec![0; 65536]);
     assert_eq!(encode(&f), Err(EncodeError::DataTooLong { len: 65536 }));
-    assert_eq!(encode(&Frame::new(1, 9, vec![0; 65535])).unwrap().len(), 65546);
+    assert_eq!(
+        encode(&Frame::new(1, 9, vec![0; 65535])).unwrap().len(),
+        65546
+    );
 }
 
 #[test]

@@ -132,7 +132,7 @@ impl Decoder {
     /// left over from earlier pushes come first.
     pub fn feed(&mut self, mut bytes: &[u8], mut on_result: impl FnMut(Result<Frame, FrameError>)) {
         loop {
-            while let Some(r) = self.next() {
+            for r in self.by_ref() {
                 on_result(r);
             }
             if bytes.is_empty() {

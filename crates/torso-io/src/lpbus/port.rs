@@ -232,7 +232,7 @@ impl LpmsPort {
         let deadline = Instant::now() + timeout;
         let mut buf = [0u8; 256];
         loop {
-            while let Some(r) = self.decoder.next() {
+            for r in self.decoder.by_ref() {
                 let Ok(reply) = r else { continue };
                 match Reply::of(&reply) {
                     Reply::Ack => return Ok(reply),
@@ -285,7 +285,12 @@ impl LpmsPort {
                 });
             }
             Ok(n) => n,
-            Err(e) if matches!(e.kind(), io::ErrorKind::TimedOut | io::ErrorKind::Interrupted) => {
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                ) =>
+            {
                 return Ok(());
             }
             Err(e) => return Err(read_err(&self.path, e)),

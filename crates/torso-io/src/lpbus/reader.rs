@@ -227,15 +227,17 @@ impl<F: FnMut(ImuSample)> Job<F> {
                     self.drain(Instant::now());
                 }
                 Err(e)
-                    if matches!(e.kind(), io::ErrorKind::TimedOut | io::ErrorKind::Interrupted) => {
-                }
+                    if matches!(
+                        e.kind(),
+                        io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                    ) => {}
                 Err(e) => return ReaderExit::Io(e),
             }
         }
     }
 
     fn drain(&mut self, received: Instant) {
-        while let Some(r) = self.decoder.next() {
+        for r in self.decoder.by_ref() {
             let frame = match r {
                 Ok(f) => f,
                 Err(_) => {
@@ -272,7 +274,10 @@ impl<F: FnMut(ImuSample)> Job<F> {
 
 /// Finite values and a unit quaternion within [`QUATERNION_NORM_TOLERANCE`].
 fn plausible(q: &[f64; 4], gyro: Option<&[f64; 3]>) -> bool {
-    let finite = q.iter().chain(gyro.into_iter().flatten()).all(|v| v.is_finite());
+    let finite = q
+        .iter()
+        .chain(gyro.into_iter().flatten())
+        .all(|v| v.is_finite());
     let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
     finite && (norm - 1.0).abs() <= QUATERNION_NORM_TOLERANCE
 }

@@ -33,8 +33,9 @@ fn make_raw(fd: impl AsFd, what: &'static str) -> Result<(), EmulatorError> {
 
 /// Opens a new pty pair: master non-blocking, both sides raw.
 pub(super) fn open_raw_pty() -> Result<Pty, EmulatorError> {
-    let master = rustix::pty::openpt(OpenptFlags::RDWR | OpenptFlags::NOCTTY | OpenptFlags::CLOEXEC)
-        .map_err(step("openpt"))?;
+    let master =
+        rustix::pty::openpt(OpenptFlags::RDWR | OpenptFlags::NOCTTY | OpenptFlags::CLOEXEC)
+            .map_err(step("openpt"))?;
     rustix::pty::grantpt(&master).map_err(step("grantpt"))?;
     rustix::pty::unlockpt(&master).map_err(step("unlockpt"))?;
     let name = rustix::pty::ptsname(&master, Vec::new()).map_err(step("ptsname"))?;
