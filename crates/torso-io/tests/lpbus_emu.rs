@@ -61,6 +61,16 @@ fn wait_for(rx: &Receiver<ImuSample>, before: [f64; 4], q: [f64; 4]) -> ImuSampl
     panic!("the new orientation never arrived");
 }
 
+/// Joins the reader, failing (not hanging) if it does not end.
+fn join_within(reader: LpmsReader) -> ReaderExit {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(reader.join());
+    });
+    rx.recv_timeout(PATIENCE)
+        .expect("the reader did not end after the port closed")
+}
+
 #[test]
 fn configured_stream_delivers_the_fed_orientation() {
     let feed = ImuFeed::new(Q1, G1);
@@ -150,7 +160,7 @@ fn closing_the_port_mid_run_ends_the_reader_with_an_error() {
         recv(&rx);
     }
     emu.close().unwrap();
-    match reader.join() {
+    match join_within(reader) {
         ReaderExit::Io(e) => assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "{e}"),
         other => panic!("expected an I/O error, got {other:?}"),
     }
