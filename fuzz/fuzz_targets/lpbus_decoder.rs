@@ -1,6 +1,7 @@
 //! Fuzzes the LPBUS stream decoder: the first 8 bytes choose the read splits, the rest is the
 //! byte stream, pushed chunk by chunk into two decoders (default and small maximum length).
-//! Invariants: nothing panics; push takes every small chunk after a drain; every frame yielded
+//! Invariants: nothing panics; push takes every chunk of at most half
+//! the capacity after a drain; every frame yielded
 //! re-encodes to bytes that decode to the same frame; and its payload, read as sensor data with
 //! a few output bitsets, either has the wrong length or decodes and re-encodes consistently.
 #![no_main]
@@ -63,17 +64,21 @@ fuzz_target!(|input: &[u8]| {
         splits.iter().map(|&b| 1 + usize::from(b % 64)).collect()
     };
     for mut dec in [Decoder::new(), Decoder::with_max_data_len(40)] {
+        let max = usize::from(dec.max_data_len());
         let mut rest = stream;
         let mut sizes = splits.iter().cycle();
         while !rest.is_empty() {
             let n = sizes.next().copied().unwrap_or(1).min(rest.len());
-            let (chunk, r) = rest.split_at(n);
-            assert_eq!(dec.push(chunk), chunk.len());
+            let chunk = &rest[..n];
+            let taken = dec.push(chunk);
+            if chunk.len() <= dec.capacity() / 2 {
+                assert_eq!(taken, chunk.len());
+            }
             for frame in dec.by_ref().flatten() {
-                assert!(frame.data.len() <= usize::from(dec.max_data_len()));
+                assert!(frame.data.len() <= max);
                 check_frame(&frame);
             }
-            rest = r;
+            rest = &rest[taken..];
         }
         assert!(dec.pending() <= dec.capacity());
     }

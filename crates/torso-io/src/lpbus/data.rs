@@ -165,17 +165,17 @@ impl Field {
         }
     }
 
-    /// Stores `v` (exactly `self.count()` values) into `d`.
-    fn set(self, d: &mut SensorData, v: &[f64]) {
-        let v3 = || [v[0], v[1], v[2]];
+    /// Stores the first `self.count()` of `v` into `d`.
+    fn set(self, d: &mut SensorData, v: [f64; 4]) {
+        let v3 = [v[0], v[1], v[2]];
         match self {
-            Field::GyroRaw => d.gyro_raw = Some(v3()),
-            Field::AccRaw => d.acc_raw = Some(v3()),
-            Field::MagRaw => d.mag_raw = Some(v3()),
-            Field::AngularVelocity => d.angular_velocity = Some(v3()),
-            Field::Quaternion => d.quaternion = Some([v[0], v[1], v[2], v[3]]),
-            Field::Euler => d.euler = Some(v3()),
-            Field::LinearAcc => d.linear_acc = Some(v3()),
+            Field::GyroRaw => d.gyro_raw = Some(v3),
+            Field::AccRaw => d.acc_raw = Some(v3),
+            Field::MagRaw => d.mag_raw = Some(v3),
+            Field::AngularVelocity => d.angular_velocity = Some(v3),
+            Field::Quaternion => d.quaternion = Some(v),
+            Field::Euler => d.euler = Some(v3),
+            Field::LinearAcc => d.linear_acc = Some(v3),
             Field::Pressure => d.pressure = Some(v[0]),
             Field::Altitude => d.altitude = Some(v[0]),
             Field::Temperature => d.temperature = Some(v[0]),
@@ -208,26 +208,29 @@ pub fn decode_sensor_data(payload: &[u8], outputs: Outputs) -> Result<SensorData
             actual: payload.len(),
         });
     }
-    let (ts, mut rest) = payload.split_at(4);
+    let short = DataError::Length {
+        expected,
+        actual: payload.len(),
+    };
+    let (ts, mut rest) = payload.split_first_chunk::<4>().ok_or(short)?;
     let mut d = SensorData {
-        timestamp: u32::from_le_bytes([ts[0], ts[1], ts[2], ts[3]]),
+        timestamp: u32::from_le_bytes(*ts),
         ..SensorData::default()
     };
-    let mut values = [0.0f64; 4];
     for field in ORDER.into_iter().filter(|f| f.enabled(outputs)) {
-        let vals = &mut values[..field.count()];
-        for v in vals.iter_mut() {
+        let mut values = [0.0f64; 4];
+        for v in values.iter_mut().take(field.count()) {
             if outputs.low_precision {
-                let (b, r) = rest.split_at(2);
-                *v = f64::from(i16::from_le_bytes([b[0], b[1]])) / field.divisor();
+                let (b, r) = rest.split_first_chunk::<2>().ok_or(short)?;
+                *v = f64::from(i16::from_le_bytes(*b)) / field.divisor();
                 rest = r;
             } else {
-                let (b, r) = rest.split_at(4);
-                *v = f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+                let (b, r) = rest.split_first_chunk::<4>().ok_or(short)?;
+                *v = f64::from(f32::from_le_bytes(*b));
                 rest = r;
             }
         }
-        field.set(&mut d, vals);
+        field.set(&mut d, values);
     }
     Ok(d)
 }

@@ -170,7 +170,15 @@ impl Worker {
             Ok(_) | Err(Errno::INTR) => {}
             Err(e) => return Err(e.into()),
         }
-        Ok(fds[0].revents().contains(PollFlags::IN))
+        let revents = fds[0].revents();
+        if !revents.contains(PollFlags::IN)
+            && revents.intersects(PollFlags::ERR | PollFlags::HUP | PollFlags::NVAL)
+        {
+            // Cannot happen while the worker holds its own slave descriptor; end rather than
+            // spin on a poll that returns at once.
+            return Err(io::Error::other("pty master reports a hang-up"));
+        }
+        Ok(revents.contains(PollFlags::IN))
     }
 
     /// Reads the available command bytes and queues the answers.
