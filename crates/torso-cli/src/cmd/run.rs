@@ -11,8 +11,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use torso_core::controller::Controller;
 use torso_core::profile::ProfileFile;
 use torso_runtime::files::{config_toml, profile_toml};
+use torso_runtime::hardware::HardwareSection;
 use torso_runtime::log::json::ConfigMsg;
 use torso_runtime::log::{Logger, Record, read_log};
+use torso_runtime::rt::emulated::{EmulatedSource, Fault};
 use torso_runtime::rt::replay_source::ReplaySource;
 use torso_runtime::rt::sim::{SimOptions, SimSource};
 use torso_runtime::rt::{LoopOptions, Monotonic, Outlets, Source, run_loop, status_board};
@@ -68,6 +70,10 @@ pub struct RunArgs {
     /// sim: the world file (as `torso ride --world`).
     #[arg(long, value_name = "FILE")]
     world: Option<PathBuf>,
+    /// emulated: inject a fault into the emulated hardware, `KIND@SECONDS` (bar-port-closed,
+    /// base-port-closed, adc-stall, loop-stall:SECONDS); repeatable.
+    #[arg(long, value_name = "KIND@S")]
+    fault: Vec<String>,
     /// Run the loop thread SCHED_FIFO at this priority (1-99) with locked memory; a warning,
     /// not a failure, without the privileges.
     #[arg(long, value_name = "PRIORITY")]
@@ -75,6 +81,32 @@ pub struct RunArgs {
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
+
+fn sim_task(t: SimTask) -> Task {
+    match t {
+        SimTask::Path => Task::Path,
+        SimTask::Transfer => Task::Transfer,
+        SimTask::Stop => Task::Stop,
+    }
+}
+
+/// The emulated board is wired as `[hardware]` says, or, without that section, with one ADC
+/// input per FSR in order.
+fn emulated_wiring(cfg: &LoadedConfig) -> Result<HardwareSection> {
+    if let Some(h) = &cfg.hardware {
+        return Ok(h.clone());
+    }
+    let n = cfg.device.fsr_count();
+    if n > 8 {
+        bail!(
+            "--source emulated: the AD/DA board has 8 inputs and the config has {n} FSRs; give a [hardware] section with adc_channels, or fewer fsr.locations"
+        );
+    }
+    Ok(HardwareSection {
+        adc_channels: (0..n as u8).collect(),
+        ..HardwareSection::default()
+    })
+}
 
 /// Runs `torso run`.
 pub fn run(a: RunArgs) -> Result<()> {
@@ -133,15 +165,14 @@ pub fn run(a: RunArgs) -> Result<()> {
         );
     }
     let device = cfg.device.clone();
+    if !a.fault.is_empty() && kind != "emulated" {
+        bail!("--fault injects faults into emulated hardware: use it with --source emulated");
+    }
     let given = a.profile.as_deref().map(read_profile_file).transpose()?;
     let (mut source, profile): (Box<dyn Source>, Option<ProfileFile>) = match kind {
         "sim" => {
             let world = super::ride::load_world(a.world.as_deref())?;
-            let task = match a.task {
-                SimTask::Path => Task::Path,
-                SimTask::Transfer => Task::Transfer,
-                SimTask::Stop => Task::Stop,
-            };
+            let task = sim_task(a.task);
             let calibrate = a.calibrate && given.is_none();
             if a.calibrate && given.is_some() {
                 bail!(
@@ -160,7 +191,7 @@ pub fn run(a: RunArgs) -> Result<()> {
                 },
             )
             .map_err(anyhow::Error::msg)?;
-            let p = given.clone().or_else(|| sim.start_profile.clone());
+            let p = given.clone().or_else(|| sim.start_profile());
             (Box::new(sim), p)
         }
         "replay" => {
@@ -169,8 +200,36 @@ pub fn run(a: RunArgs) -> Result<()> {
             let p = given.clone().or(logged_profile);
             (Box::new(src), p)
         }
-        "emulated" | "hardware" => bail!(
-            "--source {kind}: not available in this build yet; use --source sim or replay FILE.mcap"
+        "emulated" => {
+            let faults = a
+                .fault
+                .iter()
+                .map(|f| Fault::parse(f).map_err(|e| anyhow::anyhow!("--fault {e}")))
+                .collect::<Result<Vec<_>>>()?;
+            if a.calibrate && given.is_some() {
+                bail!(
+                    "--calibrate and --profile: give one (the rider either calibrates or brings the profile)"
+                );
+            }
+            let hardware = emulated_wiring(&cfg)?;
+            let (src, p) = EmulatedSource::start(
+                &device,
+                &hardware,
+                SimOptions {
+                    world: super::ride::load_world(a.world.as_deref())?,
+                    task: sim_task(a.task),
+                    seed: a.seed,
+                    rider: 0,
+                    calibrate: a.calibrate && given.is_none(),
+                    profile: given.clone(),
+                },
+                faults,
+            )
+            .map_err(anyhow::Error::msg)?;
+            (Box::new(src), given.clone().or(p))
+        }
+        "hardware" => bail!(
+            "--source hardware: not available in this build yet; use --source sim, emulated or replay FILE.mcap"
         ),
         _ => unreachable!("checked above"),
     };

@@ -3,6 +3,8 @@
 //! a log), logs every step and measures its own timing.
 
 pub mod clock;
+pub mod device;
+pub mod emulated;
 pub mod realtime;
 pub mod replay_source;
 pub mod runner;
@@ -10,6 +12,7 @@ pub mod sim;
 pub mod source;
 pub mod stats;
 pub mod status;
+pub mod wiring;
 
 pub use clock::{Monotonic, Ticker};
 pub use runner::{LoopOptions, LoopReport, Outlets, run_loop};

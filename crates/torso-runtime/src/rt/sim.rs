@@ -84,8 +84,9 @@ pub struct SimOptions {
     pub profile: Option<ProfileFile>,
 }
 
-/// The `sim` source.
-pub struct SimSource {
+/// The simulation thread and the loop's end of the rendezvous with it: the `sim` source uses
+/// its inputs directly, the `emulated` source puts them into the emulated chips.
+pub struct SimLink {
     inputs: Receiver<Frame>,
     replies: Option<SyncSender<Reply>>,
     thread: Option<JoinHandle<Session>>,
@@ -95,9 +96,9 @@ pub struct SimSource {
     rider: String,
 }
 
-impl SimSource {
+impl SimLink {
     /// Starts the simulation thread for `device`; it waits for the loop's first read.
-    pub fn start(device: &Device, o: SimOptions) -> Result<SimSource, String> {
+    pub fn start(device: &Device, o: SimOptions) -> Result<SimLink, String> {
         let traits = Traits::draw(&o.world, o.seed, o.rider);
         let rider = traits.id.clone();
         // The rider's own profile: what a calibration in the simulation gives them.
@@ -151,7 +152,7 @@ impl SimSource {
                 run_with(&world, &dev, &spec, profile.as_ref(), Some(&mut brain))
             })
             .map_err(|e| e.to_string())?;
-        Ok(SimSource {
+        Ok(SimLink {
             inputs: in_rx,
             replies: Some(re_tx),
             thread: Some(thread),
@@ -172,12 +173,9 @@ impl SimSource {
     }
 }
 
-impl Source for SimSource {
-    fn name(&self) -> &'static str {
-        "sim"
-    }
-
-    fn read(&mut self, _t: f64) -> Result<Frame, Ended> {
+impl SimLink {
+    /// The simulated world's sensor truth for this step (waits for the simulation's step).
+    pub fn recv(&mut self) -> Result<Frame, Ended> {
         match self.inputs.recv() {
             Ok(f) => {
                 self.pending = true;
@@ -190,7 +188,9 @@ impl Source for SimSource {
         }
     }
 
-    fn apply(&mut self, output: &Output, profile: Option<&ProfileFile>) {
+    /// What the rider perceives and the device does this step (the output's `v`, `w` are what
+    /// reaches the simulated device).
+    pub fn reply(&mut self, output: &Output, profile: Option<&ProfileFile>) {
         if !self.pending {
             return;
         }
@@ -203,11 +203,48 @@ impl Source for SimSource {
         }
     }
 
+    /// The simulated rider's name.
+    pub fn rider(&self) -> &str {
+        &self.rider
+    }
+}
+
+/// The `sim` source: the simulated sensors feed the controller directly and its command
+/// drives the simulated device.
+pub struct SimSource {
+    link: SimLink,
+}
+
+impl SimSource {
+    /// Starts the simulation (see [`SimLink::start`]).
+    pub fn start(device: &Device, o: SimOptions) -> Result<SimSource, String> {
+        SimLink::start(device, o).map(|link| SimSource { link })
+    }
+
+    /// The profile the simulated rider starts with.
+    pub fn start_profile(&self) -> Option<ProfileFile> {
+        self.link.start_profile.clone()
+    }
+}
+
+impl Source for SimSource {
+    fn name(&self) -> &'static str {
+        "sim"
+    }
+
+    fn read(&mut self, _t: f64) -> Result<Frame, Ended> {
+        self.link.recv()
+    }
+
+    fn apply(&mut self, output: &Output, profile: Option<&ProfileFile>) {
+        self.link.reply(output, profile);
+    }
+
     fn neutral(&mut self) {
-        // The simulated device stops when the simulation ends (see `finish`).
+        // The simulated device stops with the simulation (SimLink::finish).
     }
 
     fn report(&self) -> Vec<String> {
-        vec![format!("simulated rider {}", self.rider)]
+        vec![format!("simulated rider {}", self.link.rider)]
     }
 }

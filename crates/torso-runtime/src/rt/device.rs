@@ -1,0 +1,292 @@
+//! The device side of the loop, shared by the `emulated` and `hardware` sources: sensor
+//! reader threads that each put their newest sample into a lock-free triple buffer (the control
+//! step only looks at the buffer, it never waits on a sensor), the drive output behind its
+//! watchdog, and the button.
+//!
+//! - The FSR reader scans the ADC channels in a loop (optionally paced to a scan rate) and
+//!   publishes each complete scan; a failed scan (a stalled ADC: DRDY never falls) publishes
+//!   nothing, so the controller sees the FSRs go stale (SAF-4), and is counted.
+//! - Each IMU reader is the LPBUS driver's own thread; its callback publishes the sample. A
+//!   port that closes ends that thread: the IMU goes stale (SAF-4).
+//! - The drive is shared with the watchdog, which puts it in neutral when the loop has not
+//!   fed it for `watchdog_s`.
+
+use crate::frames::Frame;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use torso_core::Channels;
+use torso_core::bend::Quat;
+use torso_io::adda::Drive;
+use torso_io::adda::watchdog::Watchdog;
+use triple_buffer::{Input, Output, triple_buffer};
+
+/// One FSR scan.
+#[derive(Debug, Clone, Default)]
+pub struct FsrScan {
+    /// Volts per FSR, in `fsr.locations` order.
+    pub volts: Channels,
+    /// When the scan completed.
+    pub at: Option<Instant>,
+}
+
+/// One IMU orientation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Orientation {
+    /// `w, x, y, z`.
+    pub q: [f64; 4],
+    /// When it arrived.
+    pub at: Option<Instant>,
+}
+
+/// The FSR reader thread.
+pub struct FsrReader {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+    /// Failed scans so far.
+    pub failures: Arc<AtomicU64>,
+    /// Complete scans so far.
+    pub scans: Arc<AtomicU64>,
+    last_error: Arc<Mutex<Option<String>>>,
+}
+
+impl FsrReader {
+    /// Starts scanning with `scan` (which fills one volt per FSR or says why it could not),
+    /// at most every `period` when given.
+    pub fn spawn<F>(
+        n: usize,
+        mut scan: F,
+        period: Option<Duration>,
+        mut out: Input<FsrScan>,
+    ) -> std::io::Result<FsrReader>
+    where
+        F: FnMut(&mut [f64]) -> Result<(), String> + Send + 'static,
+    {
+        let stop = Arc::new(AtomicBool::new(false));
+        let failures = Arc::new(AtomicU64::new(0));
+        let scans = Arc::new(AtomicU64::new(0));
+        let last_error = Arc::new(Mutex::new(None));
+        let (s, f, c, e) = (
+            stop.clone(),
+            failures.clone(),
+            scans.clone(),
+            last_error.clone(),
+        );
+        let thread = std::thread::Builder::new()
+            .name("torso-fsr".into())
+            .spawn(move || {
+                let mut buf = vec![0.0; n];
+                let mut next = Instant::now();
+                while !s.load(Ordering::Relaxed) {
+                    match scan(&mut buf) {
+                        Ok(()) => {
+                            let mut volts = Channels::new();
+                            for &v in &buf {
+                                let _ = volts.push(v);
+                            }
+                            out.write(FsrScan {
+                                volts,
+                                at: Some(Instant::now()),
+                            });
+                            c.fetch_add(1, Ordering::Relaxed);
+                        }
+                        Err(why) => {
+                            f.fetch_add(1, Ordering::Relaxed);
+                            if let Ok(mut slot) = e.lock() {
+                                *slot = Some(why);
+                            }
+                            // A failing ADC is retried, not hammered.
+                            std::thread::sleep(Duration::from_millis(5));
+                        }
+                    }
+                    if let Some(p) = period {
+                        next += p;
+                        let now = Instant::now();
+                        if next > now {
+                            std::thread::sleep(next - now);
+                        } else {
+                            next = now;
+                        }
+                    }
+                }
+            })?;
+        Ok(FsrReader {
+            stop,
+            thread: Some(thread),
+            failures,
+            scans,
+            last_error,
+        })
+    }
+
+    /// The last scan error.
+    pub fn last_error(&self) -> Option<String> {
+        self.last_error.lock().ok().and_then(|e| e.clone())
+    }
+}
+
+impl Drop for FsrReader {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The newest-sample buffers the loop reads.
+pub struct Slots {
+    fsr: Output<FsrScan>,
+    bar: Output<Orientation>,
+    base: Output<Orientation>,
+    newest: Option<Instant>,
+}
+
+/// The writers' ends of [`Slots`].
+pub struct SlotInputs {
+    /// FSR scans.
+    pub fsr: Input<FsrScan>,
+    /// Bar IMU.
+    pub bar: Input<Orientation>,
+    /// Base IMU.
+    pub base: Input<Orientation>,
+}
+
+/// New empty buffers.
+pub fn slots() -> (SlotInputs, Slots) {
+    let (fi, fo) = triple_buffer(&FsrScan::default());
+    let (bi, bo) = triple_buffer(&Orientation::default());
+    let (si, so) = triple_buffer(&Orientation::default());
+    (
+        SlotInputs {
+            fsr: fi,
+            bar: bi,
+            base: si,
+        },
+        Slots {
+            fsr: fo,
+            bar: bo,
+            base: so,
+            newest: None,
+        },
+    )
+}
+
+fn quat(q: [f64; 4]) -> Quat {
+    Quat {
+        w: q[0],
+        x: q[1],
+        y: q[2],
+        z: q[3],
+    }
+}
+
+impl Slots {
+    /// This step's frame: each source's sample if it is new since the last step.
+    pub fn frame(&mut self, t: f64, button: bool) -> Frame {
+        let mut newest = None::<Instant>;
+        let mut note = |at: Option<Instant>| {
+            if let Some(a) = at {
+                newest = Some(newest.map_or(a, |n| n.max(a)));
+            }
+        };
+        let fsr = if self.fsr.update() {
+            let s = self.fsr.read();
+            note(s.at);
+            Some(s.volts.clone())
+        } else {
+            None
+        };
+        let mut imu = |o: &mut Output<Orientation>| {
+            if o.update() {
+                let s = *o.read();
+                note(s.at);
+                Some(quat(s.q))
+            } else {
+                None
+            }
+        };
+        let bar = imu(&mut self.bar);
+        let base = imu(&mut self.base);
+        self.newest = newest;
+        Frame {
+            t,
+            fsr,
+            bar,
+            base,
+            button,
+            estop: false,
+            reset: false,
+        }
+    }
+
+    /// When the newest sample of the last frame arrived.
+    pub fn newest(&self) -> Option<Instant> {
+        self.newest
+    }
+}
+
+/// The drive output with its watchdog.
+pub struct GuardedDrive<D: Drive + Send + 'static> {
+    drive: Arc<Mutex<D>>,
+    watchdog: Watchdog,
+    /// Failed sends.
+    pub failures: u64,
+    last_error: Option<String>,
+}
+
+impl<D: Drive + Send + 'static> GuardedDrive<D> {
+    /// Puts `drive` behind a watchdog of `timeout`.
+    pub fn new(drive: D, timeout: Duration) -> std::io::Result<GuardedDrive<D>> {
+        let drive = Arc::new(Mutex::new(drive));
+        let watchdog = Watchdog::spawn(timeout, drive.clone())?;
+        Ok(GuardedDrive {
+            drive,
+            watchdog,
+            failures: 0,
+            last_error: None,
+        })
+    }
+
+    /// Sends a command and feeds the watchdog; a failed send leaves the drive in neutral.
+    pub fn send(&mut self, v: f64, w: f64) {
+        self.watchdog.feed();
+        let r = match self.drive.lock() {
+            Ok(mut d) => d.send(v, w),
+            Err(_) => {
+                self.failures += 1;
+                return;
+            }
+        };
+        if let Err(e) = r {
+            self.failures += 1;
+            self.last_error = Some(e.to_string());
+        }
+    }
+
+    /// Neutral now.
+    pub fn neutral(&mut self) {
+        if let Ok(mut d) = self.drive.lock()
+            && let Err(e) = d.neutral()
+        {
+            self.failures += 1;
+            self.last_error = Some(e.to_string());
+        }
+    }
+
+    /// Times the watchdog forced neutral.
+    pub fn watchdog_trips(&self) -> u64 {
+        self.watchdog.tripped()
+    }
+
+    /// The last send error.
+    pub fn last_error(&self) -> Option<&str> {
+        self.last_error.as_deref()
+    }
+
+    /// Access to the drive (for the emulation to read what it was sent).
+    pub fn with<R>(&self, f: impl FnOnce(&D) -> R) -> Option<R> {
+        self.drive.lock().ok().map(|d| f(&d))
+    }
+}

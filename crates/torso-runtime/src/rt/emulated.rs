@@ -1,0 +1,389 @@
+//! The `emulated` source: the real drivers end to end against emulated hardware. The ride
+//! simulation's rider and device give the physical truth each step; its FSR voltages go into
+//! an emulated ADS1256 that the real ADS1256 driver reads over an emulated SPI bus, its IMU
+//! orientations into two emulated LPMS-B2s that stream LPBUS frames into pseudo-terminals the
+//! real LPBUS driver reads, the button into an emulated GPIO line. The command goes out through
+//! the real DAC8532 driver and drive mapping into the emulated DAC; the volts found there are
+//! turned back into `(v, w)` for the simulated device. Faults are injected into the emulated
+//! hardware (`--fault`), so they reach the controller the way a real fault would.
+
+use super::device::{FsrReader, GuardedDrive, Orientation, SlotInputs, Slots, slots};
+use super::sim::{SimLink, SimOptions};
+use super::source::{Ended, Source};
+use super::wiring::{adc_config, command_from_volts, drive_mapping};
+use crate::frames::Frame;
+use crate::hardware::HardwareSection;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+use torso_core::config::Device;
+use torso_core::controller::Output;
+use torso_core::profile::ProfileFile;
+use torso_io::adda::emu::{self, DacOutputs, EmuConfig, EmuDevice};
+use torso_io::adda::{Channel, DacDrive, DirectionLines, DriveMapping, DriveVolts};
+use torso_io::lpbus::{ImuFeed, LpmsConfig, LpmsEmulator, LpmsPort, LpmsReader, StreamFreq};
+
+/// A fault to inject into the emulated hardware at a loop time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fault {
+    /// The bar IMU's serial port closes (Bluetooth link lost).
+    BarPortClosed,
+    /// The base IMU's serial port closes.
+    BasePortClosed,
+    /// The ADC stops converting (DRDY never falls).
+    AdcStall,
+    /// The loop itself stalls for this long (s): the watchdog must put the drive in neutral.
+    LoopStall(f64),
+}
+
+impl Fault {
+    /// Parses `KIND@SECONDS` (`bar-port-closed@3`, `adc-stall@2.5`, `loop-stall@3:0.5`).
+    pub fn parse(s: &str) -> Result<(Fault, f64), String> {
+        let expected = "KIND@SECONDS with KIND one of bar-port-closed, base-port-closed, adc-stall, loop-stall:SECONDS";
+        let (kind, at) = s
+            .split_once('@')
+            .ok_or_else(|| format!("{s}: expected {expected}"))?;
+        let (at, arg) = match at.split_once(':') {
+            Some((a, b)) => (a, Some(b)),
+            None => (at, None),
+        };
+        let at: f64 = at
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite() && *x >= 0.0)
+            .ok_or_else(|| format!("{s}: the time after @ must be seconds >= 0"))?;
+        let f = match (kind, arg) {
+            ("bar-port-closed", None) => Fault::BarPortClosed,
+            ("base-port-closed", None) => Fault::BasePortClosed,
+            ("adc-stall", None) => Fault::AdcStall,
+            ("loop-stall", Some(d)) => Fault::LoopStall(
+                d.parse()
+                    .ok()
+                    .filter(|x: &f64| x.is_finite() && *x > 0.0 && *x <= 10.0)
+                    .ok_or_else(|| format!("{s}: the stall after : must be seconds in (0, 10]"))?,
+            ),
+            _ => return Err(format!("{s}: expected {expected}")),
+        };
+        Ok((f, at))
+    }
+}
+
+/// An emulated GPIO line (a level shared between its two sides).
+#[derive(Debug, Clone, Default)]
+pub struct EmuLine(Arc<AtomicBool>);
+
+impl EmuLine {
+    /// Sets the electrical level.
+    pub fn set(&self, high: bool) {
+        self.0.store(high, Ordering::Relaxed);
+    }
+    /// The electrical level.
+    pub fn high(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+impl embedded_hal::digital::ErrorType for EmuLine {
+    type Error = core::convert::Infallible;
+}
+
+impl embedded_hal::digital::OutputPin for EmuLine {
+    fn set_low(&mut self) -> Result<(), Self::Error> {
+        self.set(false);
+        Ok(())
+    }
+    fn set_high(&mut self) -> Result<(), Self::Error> {
+        self.set(true);
+        Ok(())
+    }
+}
+
+impl embedded_hal::digital::InputPin for EmuLine {
+    fn is_high(&mut self) -> Result<bool, Self::Error> {
+        Ok(self.high())
+    }
+    fn is_low(&mut self) -> Result<bool, Self::Error> {
+        Ok(!self.high())
+    }
+}
+
+type EmuDrive = DacDrive<EmuDevice, EmuLine>;
+
+struct Imu {
+    emulator: LpmsEmulator,
+    reader: Option<LpmsReader>,
+    feed: ImuFeed,
+    name: &'static str,
+}
+
+/// The `emulated` source.
+pub struct EmulatedSource {
+    link: SimLink,
+    slots: Slots,
+    fsr: FsrReader,
+    inputs: emu::AdcInputs,
+    outputs: DacOutputs,
+    drive: GuardedDrive<EmuDrive>,
+    dirs: (EmuLine, EmuLine),
+    mapping: DriveMapping,
+    channels: Vec<u8>,
+    imus: [Imu; 2],
+    button: EmuLine,
+    button_in: torso_io::adda::Button<EmuLine>,
+    button_active_low: bool,
+    reverse_is_high: bool,
+    faults: Vec<(Fault, f64, bool)>,
+    stalls: u32,
+}
+
+fn imu(
+    name: &'static str,
+    id: u16,
+    h: &HardwareSection,
+    mut slot: triple_buffer::Input<Orientation>,
+) -> Result<Imu, String> {
+    let feed = ImuFeed::new([1.0, 0.0, 0.0, 0.0], [0.0; 3]);
+    let emulator =
+        LpmsEmulator::start(id, feed.clone()).map_err(|e| format!("{name} IMU emulator: {e}"))?;
+    let mut port = LpmsPort::open(emulator.slave_path(), h.imu_baud, Duration::from_millis(50))
+        .map_err(|e| format!("{name} IMU: {e}"))?;
+    let cfg = LpmsConfig {
+        sensor_id: id,
+        stream_freq: StreamFreq::from_hz(h.imu_rate_hz).map_err(|e| format!("{name} IMU: {e}"))?,
+        ..LpmsConfig::default()
+    };
+    port.configure(&cfg)
+        .map_err(|e| format!("{name} IMU: {e}"))?;
+    let reader = port
+        .into_reader(move |s| {
+            slot.write(Orientation {
+                q: s.quaternion,
+                at: Some(s.received),
+            })
+        })
+        .map_err(|e| format!("{name} IMU: {e}"))?;
+    Ok(Imu {
+        emulator,
+        reader: Some(reader),
+        feed,
+        name,
+    })
+}
+
+impl EmulatedSource {
+    /// Builds the emulated device for `device` wired as `hardware`, and starts the simulation
+    /// that gives it its physical inputs.
+    pub fn start(
+        device: &Device,
+        hardware: &HardwareSection,
+        sim: SimOptions,
+        faults: Vec<(Fault, f64)>,
+    ) -> Result<(EmulatedSource, Option<ProfileFile>), String> {
+        let link = SimLink::start(device, sim)?;
+        let profile = link.start_profile.clone();
+        let adc_settings = adc_config(hardware)
+            .ok_or("hardware.adc_pga or hardware.adc_rate_sps: not a setting of the ADS1256")?;
+        let board = emu::open(
+            adc_settings,
+            hardware.drive.dac_vref,
+            EmuConfig {
+                adc_vref_volts: hardware.adc_vref,
+                dac_vref_volts: hardware.drive.dac_vref,
+                ..EmuConfig::default()
+            },
+        )
+        .map_err(|e| format!("emulated AD/DA board: {e}"))?;
+        let mut adc = board.adc;
+        adc.init().map_err(|e| format!("emulated ADS1256: {e}"))?;
+        let mapping = drive_mapping(hardware, device);
+        let dirs = (EmuLine::default(), EmuLine::default());
+        let lines = matches!(mapping, DriveMapping::WheelSpeeds(_)).then(|| DirectionLines {
+            left: dirs.0.clone(),
+            right: dirs.1.clone(),
+            reverse_high: hardware.drive.reverse_high,
+        });
+        let dac_drive =
+            DacDrive::new(board.dac, mapping, lines).map_err(|e| format!("drive: {e}"))?;
+        let drive = GuardedDrive::new(
+            dac_drive,
+            Duration::from_secs_f64(hardware.drive.watchdog_s),
+        )
+        .map_err(|e| format!("watchdog: {e}"))?;
+        let (ins, slots) = slots();
+        let SlotInputs { fsr, bar, base } = ins;
+        let channels = hardware.adc_channels.clone();
+        let ch = channels.clone();
+        // One scan of the multiplexed channels; paced like the real chip at its data rate
+        // (a conversion, with settling, per channel).
+        let per_scan = Duration::from_secs_f64(channels.len() as f64 * 2.0 / hardware.adc_rate_sps);
+        let reader = FsrReader::spawn(
+            channels.len(),
+            move |buf| adc.read_volts(&ch, buf).map_err(|e| e.to_string()),
+            Some(per_scan),
+            fsr,
+        )
+        .map_err(|e| format!("FSR reader: {e}"))?;
+        let imus = [
+            imu("bar", 1, hardware, bar)?,
+            imu("base", 2, hardware, base)?,
+        ];
+        let button = EmuLine::default();
+        button.set(hardware.button_active_low);
+        Ok((
+            EmulatedSource {
+                link,
+                slots,
+                fsr: reader,
+                inputs: board.inputs,
+                outputs: board.outputs,
+                drive,
+                dirs,
+                mapping,
+                channels,
+                imus,
+                button_in: torso_io::adda::Button::new(button.clone(), hardware.button_active_low),
+                button,
+                button_active_low: hardware.button_active_low,
+                reverse_is_high: hardware.drive.reverse_high,
+                faults: faults.into_iter().map(|(f, t)| (f, t, false)).collect(),
+                stalls: 0,
+            },
+            profile,
+        ))
+    }
+}
+
+impl EmulatedSource {
+    fn inject(&mut self, t: f64) {
+        for i in 0..self.faults.len() {
+            let (fault, at, done) = self.faults[i];
+            if done || t < at {
+                continue;
+            }
+            self.faults[i].2 = true;
+            match fault {
+                Fault::BarPortClosed => {
+                    let _ = self.imus[0].emulator.close();
+                }
+                Fault::BasePortClosed => {
+                    let _ = self.imus[1].emulator.close();
+                }
+                Fault::AdcStall => self.inputs.stall(true),
+                Fault::LoopStall(d) => {
+                    // The loop itself stops here: nothing feeds the watchdog meanwhile.
+                    self.stalls += 1;
+                    std::thread::sleep(Duration::from_secs_f64(d));
+                }
+            }
+        }
+    }
+
+    fn dac_volts(&self) -> DriveVolts {
+        DriveVolts {
+            a: self.outputs.volts(Channel::A),
+            b: self.outputs.volts(Channel::B),
+            left_reverse: self.dirs.0.high() == self.reverse_high(),
+            right_reverse: self.dirs.1.high() == self.reverse_high(),
+        }
+    }
+
+    fn reverse_high(&self) -> bool {
+        match self.mapping {
+            DriveMapping::WheelSpeeds(_) => self.reverse_is_high,
+            DriveMapping::Joystick(_) => true,
+        }
+    }
+}
+
+impl Source for EmulatedSource {
+    fn name(&self) -> &'static str {
+        "emulated"
+    }
+
+    fn read(&mut self, t: f64) -> Result<Frame, Ended> {
+        self.inject(t);
+        let truth = self.link.recv()?;
+        // The world acts on the emulated hardware; the drivers read it on their own threads.
+        if let Some(v) = &truth.fsr {
+            for (&ch, &volts) in self.channels.iter().zip(v.iter()) {
+                self.inputs.set_volts(usize::from(ch), volts);
+            }
+        }
+        for (imu, q) in self.imus.iter().zip([truth.bar, truth.base]) {
+            if let Some(q) = q {
+                imu.feed.set([q.w, q.x, q.y, q.z], [0.0; 3]);
+            }
+        }
+        self.button.set(truth.button != self.button_active_low);
+        let pressed = self.button_in.pressed().unwrap_or(false);
+        Ok(self.slots.frame(t, pressed))
+    }
+
+    fn apply(&mut self, output: &Output, profile: Option<&ProfileFile>) {
+        self.drive.send(output.v, output.w);
+        // What reached the drive's input moves the simulated device.
+        let (v, w) = command_from_volts(&self.mapping, self.dac_volts());
+        let mut seen = output.clone();
+        seen.v = v;
+        seen.w = w;
+        self.link.reply(&seen, profile);
+    }
+
+    fn neutral(&mut self) {
+        self.drive.neutral();
+    }
+
+    fn sample_age(&self, _t: f64) -> Option<f64> {
+        self.slots.newest().map(|at| at.elapsed().as_secs_f64())
+    }
+
+    fn report(&self) -> Vec<String> {
+        let mut out = vec![format!(
+            "ADC: {} scans, {} failed{}",
+            self.fsr.scans.load(Ordering::Relaxed),
+            self.fsr.failures.load(Ordering::Relaxed),
+            self.fsr
+                .last_error()
+                .map(|e| format!(" (last: {e})"))
+                .unwrap_or_default()
+        )];
+        for imu in &self.imus {
+            let alive = imu.reader.as_ref().is_some_and(|r| r.is_alive());
+            let stats = imu.reader.as_ref().map(|r| r.stats());
+            out.push(format!(
+                "{} IMU: {} samples{}",
+                imu.name,
+                stats.map_or(0, |s| s.samples),
+                if alive { "" } else { ", port closed" }
+            ));
+        }
+        let v = self.dac_volts();
+        let (cv, cw) = command_from_volts(&self.mapping, v);
+        out.push(format!(
+            "drive: DAC A {:.4} V, B {:.4} V (v {:+.3} m/s, w {:+.3} rad/s){}; watchdog tripped {} times{}",
+            v.a,
+            v.b,
+            cv,
+            cw,
+            if v == self.mapping.neutral() || (cv == 0.0 && cw == 0.0) { ", neutral" } else { "" },
+            self.drive.watchdog_trips(),
+            if self.drive.failures > 0 {
+                format!("; {} failed sends ({})", self.drive.failures, self.drive.last_error().unwrap_or(""))
+            } else {
+                String::new()
+            }
+        ));
+        out
+    }
+}
+
+impl Drop for EmulatedSource {
+    fn drop(&mut self) {
+        self.drive.neutral();
+        for imu in &mut self.imus {
+            if let Some(r) = imu.reader.take() {
+                let _ = r.stop();
+            }
+        }
+    }
+}
