@@ -40,6 +40,10 @@ pub struct HardwareSection {
     pub button_active_low: bool,
     /// The status LED's line.
     pub led_line: u32,
+    /// A reset input's line (SAF-8), active low like the button; without one a latched fault
+    /// clears only by restarting `torso run`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reset_input_line: Option<u32>,
     /// ADC input (AIN0–AIN7, single-ended against AINCOM) of each FSR, in `fsr.locations`
     /// order.
     pub adc_channels: Vec<u8>,
@@ -76,6 +80,7 @@ impl Default for HardwareSection {
             button_line: 5,
             button_active_low: true,
             led_line: 6,
+            reset_input_line: None,
             adc_channels: vec![0, 1, 2, 3, 4],
             adc_pga: 1,
             adc_rate_sps: 2000.0,
@@ -222,6 +227,9 @@ impl HardwareSection {
             ("led_line", self.led_line),
         ];
         let mut used: Vec<(&str, u32)> = lines.to_vec();
+        if let Some(l) = self.reset_input_line {
+            used.push(("reset_input_line", l));
+        }
         if self.drive.mode == DriveMode::Wheels {
             used.push(("drive.left_dir_line", self.drive.left_dir_line));
             used.push(("drive.right_dir_line", self.drive.right_dir_line));

@@ -82,6 +82,24 @@ pub struct RunArgs {
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
+#[cfg(target_os = "linux")]
+fn hardware_source(
+    device: &torso_core::config::Device,
+    h: &HardwareSection,
+) -> Result<Box<dyn Source>> {
+    let src = torso_runtime::rt::hardware_source::HardwareSource::open(device, h)
+        .map_err(|e| anyhow::anyhow!("--source hardware: {e}"))?;
+    Ok(Box::new(src))
+}
+
+#[cfg(not(target_os = "linux"))]
+fn hardware_source(
+    _device: &torso_core::config::Device,
+    _h: &HardwareSection,
+) -> Result<Box<dyn Source>> {
+    bail!("--source hardware needs Linux (spidev, the GPIO character device)")
+}
+
 fn sim_task(t: SimTask) -> Task {
     match t {
         SimTask::Path => Task::Path,
@@ -228,9 +246,25 @@ pub fn run(a: RunArgs) -> Result<()> {
             .map_err(anyhow::Error::msg)?;
             (Box::new(src), given.clone().or(p))
         }
-        "hardware" => bail!(
-            "--source hardware: not available in this build yet; use --source sim, emulated or replay FILE.mcap"
-        ),
+        "hardware" => {
+            let Some(h) = &cfg.hardware else {
+                bail!(
+                    "--source hardware: {} has no [hardware] section; `torso config default --hardware` prints one to fill in",
+                    cfg.path
+                        .as_deref()
+                        .map_or("the built-in configuration".into(), |p| p
+                            .display()
+                            .to_string())
+                );
+            };
+            if a.calibrate {
+                bail!(
+                    "--calibrate is for the simulated rider; on the device, calibrate with the button gestures"
+                );
+            }
+            let src = hardware_source(&device, h)?;
+            (src, given.clone())
+        }
         _ => unreachable!("checked above"),
     };
     let mut controller = Controller::new(device.clone(), profile.as_ref()).map_err(|e| {

@@ -290,3 +290,115 @@ impl<D: Drive + Send + 'static> GuardedDrive<D> {
         self.drive.lock().ok().map(|d| f(&d))
     }
 }
+
+/// One IMU's reader.
+pub struct ImuLink {
+    /// `bar` or `base`.
+    pub name: &'static str,
+    /// The driver's reader thread (taken on shutdown).
+    pub reader: Option<torso_io::lpbus::LpmsReader>,
+}
+
+impl ImuLink {
+    /// Opens the LPMS-B2 on `path`, sets it up to stream quaternions at `[hardware]
+    /// imu_rate_hz` and starts its reader, which publishes into `slot`.
+    pub fn open(
+        name: &'static str,
+        path: &str,
+        sensor_id: u16,
+        h: &crate::hardware::HardwareSection,
+        mut slot: Input<Orientation>,
+    ) -> Result<ImuLink, String> {
+        use torso_io::lpbus::{LpmsConfig, LpmsPort, StreamFreq};
+        let mut port = LpmsPort::open(path, h.imu_baud, Duration::from_millis(50))
+            .map_err(|e| format!("{name} IMU: {e}"))?;
+        let cfg = LpmsConfig {
+            sensor_id,
+            stream_freq: StreamFreq::from_hz(h.imu_rate_hz)
+                .map_err(|e| format!("{name} IMU: {e}"))?,
+            ..LpmsConfig::default()
+        };
+        port.configure(&cfg)
+            .map_err(|e| format!("{name} IMU: {e}"))?;
+        let reader = port
+            .into_reader(move |s| {
+                slot.write(Orientation {
+                    q: s.quaternion,
+                    at: Some(s.received),
+                })
+            })
+            .map_err(|e| format!("{name} IMU: {e}"))?;
+        Ok(ImuLink {
+            name,
+            reader: Some(reader),
+        })
+    }
+
+    /// `bar IMU: 501 samples[, port closed]`.
+    pub fn report(&self) -> String {
+        let alive = self.reader.as_ref().is_some_and(|r| r.is_alive());
+        let samples = self.reader.as_ref().map_or(0, |r| r.stats().samples);
+        format!(
+            "{} IMU: {samples} samples{}",
+            self.name,
+            if alive { "" } else { ", port closed" }
+        )
+    }
+}
+
+impl Drop for ImuLink {
+    fn drop(&mut self) {
+        if let Some(r) = self.reader.take() {
+            let _ = r.stop();
+        }
+    }
+}
+
+/// The FSR reader's line of the end report.
+pub fn fsr_report(f: &FsrReader) -> String {
+    format!(
+        "ADC: {} scans, {} failed{}",
+        f.scans.load(Ordering::Relaxed),
+        f.failures.load(Ordering::Relaxed),
+        f.last_error()
+            .map(|e| format!(" (last: {e})"))
+            .unwrap_or_default()
+    )
+}
+
+/// The drive's line of the end report: the volts on the output and what they command.
+pub fn drive_report<D: Drive + Send + 'static>(
+    drive: &GuardedDrive<D>,
+    mapping: &torso_io::adda::DriveMapping,
+    volts: Option<torso_io::adda::DriveVolts>,
+) -> String {
+    let shown = match volts {
+        Some(v) => {
+            let (cv, cw) = super::wiring::command_from_volts(mapping, v);
+            format!(
+                "DAC A {:.4} V, B {:.4} V (v {cv:+.3} m/s, w {cw:+.3} rad/s){}",
+                v.a,
+                v.b,
+                if cv == 0.0 && cw == 0.0 {
+                    ", neutral"
+                } else {
+                    ""
+                }
+            )
+        }
+        None => "nothing sent".to_string(),
+    };
+    format!(
+        "drive: {shown}; watchdog tripped {} times{}",
+        drive.watchdog_trips(),
+        if drive.failures > 0 {
+            format!(
+                "; {} failed sends ({})",
+                drive.failures,
+                drive.last_error().unwrap_or("")
+            )
+        } else {
+            String::new()
+        }
+    )
+}

@@ -7,7 +7,10 @@
 //! turned back into `(v, w)` for the simulated device. Faults are injected into the emulated
 //! hardware (`--fault`), so they reach the controller the way a real fault would.
 
-use super::device::{FsrReader, GuardedDrive, Orientation, SlotInputs, Slots, slots};
+use super::device::{
+    FsrReader, GuardedDrive, ImuLink, Orientation, SlotInputs, Slots, drive_report, fsr_report,
+    slots,
+};
 use super::sim::{SimLink, SimOptions};
 use super::source::{Ended, Source};
 use super::wiring::{adc_config, command_from_volts, drive_mapping};
@@ -21,7 +24,7 @@ use torso_core::controller::Output;
 use torso_core::profile::ProfileFile;
 use torso_io::adda::emu::{self, DacOutputs, EmuConfig, EmuDevice};
 use torso_io::adda::{Channel, DacDrive, DirectionLines, DriveMapping, DriveVolts};
-use torso_io::lpbus::{ImuFeed, LpmsConfig, LpmsEmulator, LpmsPort, LpmsReader, StreamFreq};
+use torso_io::lpbus::{ImuFeed, LpmsEmulator};
 
 /// A fault to inject into the emulated hardware at a loop time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,11 +112,28 @@ impl embedded_hal::digital::InputPin for EmuLine {
 
 type EmuDrive = DacDrive<EmuDevice, EmuLine>;
 
+/// An emulated IMU with the real driver reading it.
 struct Imu {
     emulator: LpmsEmulator,
-    reader: Option<LpmsReader>,
+    link: ImuLink,
     feed: ImuFeed,
+}
+
+fn imu(
     name: &'static str,
+    id: u16,
+    h: &HardwareSection,
+    slot: triple_buffer::Input<Orientation>,
+) -> Result<Imu, String> {
+    let feed = ImuFeed::new([1.0, 0.0, 0.0, 0.0], [0.0; 3]);
+    let emulator =
+        LpmsEmulator::start(id, feed.clone()).map_err(|e| format!("{name} IMU emulator: {e}"))?;
+    let link = ImuLink::open(name, emulator.slave_path(), id, h, slot)?;
+    Ok(Imu {
+        emulator,
+        link,
+        feed,
+    })
 }
 
 /// The `emulated` source.
@@ -134,40 +154,6 @@ pub struct EmulatedSource {
     reverse_is_high: bool,
     faults: Vec<(Fault, f64, bool)>,
     stalls: u32,
-}
-
-fn imu(
-    name: &'static str,
-    id: u16,
-    h: &HardwareSection,
-    mut slot: triple_buffer::Input<Orientation>,
-) -> Result<Imu, String> {
-    let feed = ImuFeed::new([1.0, 0.0, 0.0, 0.0], [0.0; 3]);
-    let emulator =
-        LpmsEmulator::start(id, feed.clone()).map_err(|e| format!("{name} IMU emulator: {e}"))?;
-    let mut port = LpmsPort::open(emulator.slave_path(), h.imu_baud, Duration::from_millis(50))
-        .map_err(|e| format!("{name} IMU: {e}"))?;
-    let cfg = LpmsConfig {
-        sensor_id: id,
-        stream_freq: StreamFreq::from_hz(h.imu_rate_hz).map_err(|e| format!("{name} IMU: {e}"))?,
-        ..LpmsConfig::default()
-    };
-    port.configure(&cfg)
-        .map_err(|e| format!("{name} IMU: {e}"))?;
-    let reader = port
-        .into_reader(move |s| {
-            slot.write(Orientation {
-                q: s.quaternion,
-                at: Some(s.received),
-            })
-        })
-        .map_err(|e| format!("{name} IMU: {e}"))?;
-    Ok(Imu {
-        emulator,
-        reader: Some(reader),
-        feed,
-        name,
-    })
 }
 
 impl EmulatedSource {
@@ -338,40 +324,12 @@ impl Source for EmulatedSource {
     }
 
     fn report(&self) -> Vec<String> {
-        let mut out = vec![format!(
-            "ADC: {} scans, {} failed{}",
-            self.fsr.scans.load(Ordering::Relaxed),
-            self.fsr.failures.load(Ordering::Relaxed),
-            self.fsr
-                .last_error()
-                .map(|e| format!(" (last: {e})"))
-                .unwrap_or_default()
-        )];
-        for imu in &self.imus {
-            let alive = imu.reader.as_ref().is_some_and(|r| r.is_alive());
-            let stats = imu.reader.as_ref().map(|r| r.stats());
-            out.push(format!(
-                "{} IMU: {} samples{}",
-                imu.name,
-                stats.map_or(0, |s| s.samples),
-                if alive { "" } else { ", port closed" }
-            ));
-        }
-        let v = self.dac_volts();
-        let (cv, cw) = command_from_volts(&self.mapping, v);
-        out.push(format!(
-            "drive: DAC A {:.4} V, B {:.4} V (v {:+.3} m/s, w {:+.3} rad/s){}; watchdog tripped {} times{}",
-            v.a,
-            v.b,
-            cv,
-            cw,
-            if v == self.mapping.neutral() || (cv == 0.0 && cw == 0.0) { ", neutral" } else { "" },
-            self.drive.watchdog_trips(),
-            if self.drive.failures > 0 {
-                format!("; {} failed sends ({})", self.drive.failures, self.drive.last_error().unwrap_or(""))
-            } else {
-                String::new()
-            }
+        let mut out = vec![fsr_report(&self.fsr)];
+        out.extend(self.imus.iter().map(|i| i.link.report()));
+        out.push(drive_report(
+            &self.drive,
+            &self.mapping,
+            Some(self.dac_volts()),
         ));
         out
     }
@@ -380,10 +338,5 @@ impl Source for EmulatedSource {
 impl Drop for EmulatedSource {
     fn drop(&mut self) {
         self.drive.neutral();
-        for imu in &mut self.imus {
-            if let Some(r) = imu.reader.take() {
-                let _ = r.stop();
-            }
-        }
     }
 }

@@ -5,6 +5,8 @@
 pub mod clock;
 pub mod device;
 pub mod emulated;
+#[cfg(target_os = "linux")]
+pub mod hardware_source;
 pub mod realtime;
 pub mod replay_source;
 pub mod runner;
