@@ -129,12 +129,13 @@ fn a_simulated_run_is_logged_and_replays_bit_for_bit_as_the_python_readers_see_i
     );
 }
 
-#[test]
-fn sigterm_stops_the_run_cleanly_and_leaves_a_complete_log() {
+/// Starts `torso run --source SOURCE --log`, sends SIGTERM once the device drives, and checks
+/// the clean stop; returns stdout.
+fn sigterm(source: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("term.mcap");
     let mut child = Command::new(env!("CARGO_BIN_EXE_torso"))
-        .args(["run", "--log", log.to_str().unwrap()])
+        .args(["run", "--source", source, "--log", log.to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -144,9 +145,19 @@ fn sigterm_stops_the_run_cleanly_and_leaves_a_complete_log() {
     let mut line = String::new();
     err.read_line(&mut line).unwrap();
     assert!(line.contains("Ctrl-C stops"), "{line}");
-    line.clear();
-    err.read_line(&mut line).unwrap();
-    assert!(line.trim_start().starts_with("t "), "a status line: {line}");
+    // Then for a status line that shows the device driving (one per second), so that the
+    // signal comes while the drive carries a command.
+    let mut driving = false;
+    for _ in 0..20 {
+        line.clear();
+        err.read_line(&mut line).unwrap();
+        assert!(line.trim_start().starts_with("t "), "a status line: {line}");
+        if line.contains("driving") {
+            driving = true;
+            break;
+        }
+    }
+    assert!(driving, "the simulated rider never drove");
     let status = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -169,6 +180,19 @@ fn sigterm_stops_the_run_cleanly_and_leaves_a_complete_log() {
         "{}",
         text(&replay.stderr)
     );
+    stdout
+}
+
+#[test]
+fn sigterm_stops_a_simulated_run_cleanly_and_leaves_a_complete_log() {
+    sigterm("sim");
+}
+
+#[test]
+fn sigterm_stops_the_emulated_device_with_neutral_output_and_a_complete_log() {
+    let out = sigterm("emulated");
+    let (a, b) = dac_volts(&out);
+    assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
 }
 
 #[test]

@@ -74,6 +74,10 @@ pub struct RunArgs {
     /// base-port-closed, adc-stall, loop-stall:SECONDS); repeatable.
     #[arg(long, value_name = "KIND@S")]
     fault: Vec<String>,
+    /// Before the run, time this many wake-ups of a bare absolute-deadline sleep loop at the
+    /// same rate, and report the runtime's wake-up jitter against it.
+    #[arg(long, value_name = "N")]
+    baseline: Option<usize>,
     /// Run the loop thread SCHED_FIFO at this priority (1-99) with locked memory; a warning,
     /// not a failure, without the privileges.
     #[arg(long, value_name = "PRIORITY")]
@@ -331,6 +335,13 @@ pub fn run(a: RunArgs) -> Result<()> {
             })
             .context("cannot start the status thread")?
     };
+    let bare = a.baseline.filter(|&n| n > 0).map(|n| {
+        eprintln!("timing {n} wake-ups of a bare sleep loop first ...");
+        torso_runtime::rt::stats::percentiles(&torso_runtime::rt::clock::bare_wakeups(
+            device.rate_hz,
+            n,
+        ))
+    });
     let mut clock = Monotonic::start();
     let report = run_loop(
         &mut controller,
@@ -374,6 +385,21 @@ pub fn run(a: RunArgs) -> Result<()> {
     );
     println!("step time: {}", s.step());
     println!("wake-up jitter: {}", s.wake());
+    if let Some(b) = bare {
+        let w = s.wake();
+        let ratio = |x: f64, y: f64| {
+            if y > 0.0 {
+                format!("{:.2}x", x / y)
+            } else {
+                "-".into()
+            }
+        };
+        println!(
+            "bare sleep loop: {b}; runtime / bare: p50 {}, p99 {}",
+            ratio(w.p50, b.p50),
+            ratio(w.p99, b.p99)
+        );
+    }
     if let Some(l) = s.latency() {
         println!("sample-to-command latency: {l}");
     }

@@ -230,7 +230,8 @@ impl Slots {
 /// The drive output with its watchdog.
 pub struct GuardedDrive<D: Drive + Send + 'static> {
     drive: Arc<Mutex<D>>,
-    watchdog: Watchdog,
+    watchdog: Option<Watchdog>,
+    trips: u64,
     /// Failed sends.
     pub failures: u64,
     last_error: Option<String>,
@@ -243,7 +244,8 @@ impl<D: Drive + Send + 'static> GuardedDrive<D> {
         let watchdog = Watchdog::spawn(timeout, drive.clone())?;
         Ok(GuardedDrive {
             drive,
-            watchdog,
+            watchdog: Some(watchdog),
+            trips: 0,
             failures: 0,
             last_error: None,
         })
@@ -251,7 +253,11 @@ impl<D: Drive + Send + 'static> GuardedDrive<D> {
 
     /// Sends a command and feeds the watchdog; a failed send leaves the drive in neutral.
     pub fn send(&mut self, v: f64, w: f64) {
-        self.watchdog.feed();
+        let Some(dog) = &self.watchdog else {
+            // Shut down: nothing moves any more.
+            return;
+        };
+        dog.feed();
         let r = match self.drive.lock() {
             Ok(mut d) => d.send(v, w),
             Err(_) => {
@@ -265,6 +271,15 @@ impl<D: Drive + Send + 'static> GuardedDrive<D> {
         }
     }
 
+    /// The loop has ended: neutral, then the watchdog stops (leaving the drive neutral too).
+    /// Later sends do nothing.
+    pub fn shutdown(&mut self) {
+        self.neutral();
+        if let Some(dog) = self.watchdog.take() {
+            self.trips = dog.tripped();
+        }
+    }
+
     /// Neutral now.
     pub fn neutral(&mut self) {
         if let Ok(mut d) = self.drive.lock()
@@ -275,9 +290,9 @@ impl<D: Drive + Send + 'static> GuardedDrive<D> {
         }
     }
 
-    /// Times the watchdog forced neutral.
+    /// Times the watchdog forced neutral while the loop ran.
     pub fn watchdog_trips(&self) -> u64 {
-        self.watchdog.tripped()
+        self.watchdog.as_ref().map_or(self.trips, Watchdog::tripped)
     }
 
     /// The last send error.

@@ -316,7 +316,7 @@ impl Source for EmulatedSource {
     }
 
     fn neutral(&mut self) {
-        self.drive.neutral();
+        self.drive.shutdown();
     }
 
     fn sample_age(&self, _t: f64) -> Option<f64> {
@@ -337,6 +337,6 @@ impl Source for EmulatedSource {
 
 impl Drop for EmulatedSource {
     fn drop(&mut self) {
-        self.drive.neutral();
+        self.drive.shutdown();
     }
 }

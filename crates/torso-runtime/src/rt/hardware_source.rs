@@ -155,7 +155,7 @@ impl Source for HardwareSource {
     }
 
     fn neutral(&mut self) {
-        self.drive.neutral();
+        self.drive.shutdown();
         let _ = self.led.set(false);
     }
 
@@ -177,6 +177,6 @@ impl Source for HardwareSource {
 
 impl Drop for HardwareSource {
     fn drop(&mut self) {
-        self.drive.neutral();
+        self.drive.shutdown();
     }
 }
