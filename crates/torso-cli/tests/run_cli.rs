@@ -67,34 +67,66 @@ fn steps_of(stdout: &str) -> u64 {
         .expect("a step count")
 }
 
-#[test]
-fn a_simulated_run_is_logged_and_replays_bit_for_bit_as_the_python_readers_see_it() {
+/// A `torso run` that wrote a log, in its own scratch folder.
+struct Logged {
+    dir: tempfile::TempDir,
+    log: PathBuf,
+    /// What `torso run` printed on stdout.
+    out: String,
+}
+
+/// Runs `torso run ARGS --log run.mcap` (which must succeed).
+fn logged_run(args: &[&str]) -> Logged {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("run.mcap");
-    let csv = dir.path().join("replay.csv");
-    let out = ok(&torso(&[
-        "run",
-        "--source",
-        "sim",
-        "--duration",
-        "4",
-        "--log",
-        log.to_str().unwrap(),
-    ]));
-    let steps = steps_of(&out);
+    let mut all = vec!["run"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--log", log.to_str().unwrap()]);
+    let out = ok(&torso(&all));
+    Logged { dir, log, out }
+}
+
+impl Logged {
+    /// `torso replay --input run.mcap --output replay.csv`: its stdout and the CSV it wrote.
+    fn replay(&self) -> (String, PathBuf) {
+        let csv = self.dir.path().join("replay.csv");
+        let said = ok(&torso(&[
+            "replay",
+            "--input",
+            self.log.to_str().unwrap(),
+            "--output",
+            csv.to_str().unwrap(),
+        ]));
+        (said, csv)
+    }
+
+    /// The replayed rows, split into cells.
+    fn replay_rows(&self) -> Vec<Vec<String>> {
+        let (_, csv) = self.replay();
+        std::fs::read_to_string(&csv)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    }
+}
+
+#[test]
+fn a_simulated_run_is_logged_and_replays_bit_for_bit_as_the_python_readers_see_it() {
+    let run = logged_run(&["--source", "sim", "--duration", "4"]);
+    let out = &run.out;
+    let steps = steps_of(out);
     // About 400 steps (missed periods under load are skipped, not made up).
     assert!((100..=400).contains(&steps), "{out}");
     assert!(out.contains("wake-up jitter: p50"), "{out}");
-    let replay = torso(&[
-        "replay",
-        "--input",
-        log.to_str().unwrap(),
-        "--output",
-        csv.to_str().unwrap(),
-    ]);
-    assert!(ok(&replay).contains(&format!("all {steps} commands equal")));
+    let (said, csv) = run.replay();
+    assert!(
+        said.contains(&format!("all {steps} commands equal")),
+        "{said}"
+    );
 
-    let seen = python_reads(&log, Some(&csv));
+    let seen = python_reads(&run.log, Some(&csv));
     assert_eq!(seen["profile"], "ros2");
     for (topic, schema, enc) in [
         ("/cmd_vel", "geometry_msgs/msg/Twist", "cdr"),
@@ -200,68 +232,21 @@ fn saf_4_a_bar_imu_that_falls_silent_mid_run_latches_a_fault_and_stops_the_devic
     let dir = tempfile::tempdir().unwrap();
     let world = dir.path().join("world.toml");
     std::fs::write(&world, "[faults]\nbar_imu_dropout_at_s = 4.0\n").unwrap();
-    let log = dir.path().join("saf4.mcap");
-    let csv = dir.path().join("saf4.csv");
-    let out = ok(&torso(&[
-        "run",
-        "--world",
-        world.to_str().unwrap(),
-        "--duration",
-        "7",
-        "--log",
-        log.to_str().unwrap(),
-    ]));
-    assert!(out.contains("final state: fault"), "{out}");
-    assert!(out.contains("SAF-4"), "{out}");
-    ok(&torso(&[
-        "replay",
-        "--input",
-        log.to_str().unwrap(),
-        "--output",
-        csv.to_str().unwrap(),
-    ]));
-    let seen = python_reads(&log, Some(&csv));
+    let run = logged_run(&["--world", world.to_str().unwrap(), "--duration", "7"]);
+    assert!(run.out.contains("SAF-4"), "{}", run.out);
+    let (_, csv) = run.replay();
+    let seen = python_reads(&run.log, Some(&csv));
     assert_eq!(seen["last_command"], serde_json::json!([0.0, 0.0]));
     assert!(seen["states"].as_array().unwrap().contains(&"fault".into()));
-    assert!(
-        seen["moving_commands"].as_u64().unwrap() > 50,
-        "it drove first"
-    );
-    // The replayed rows show the fault with its rule, and the command ramps down, not jumps.
-    let body = std::fs::read_to_string(&csv).unwrap();
-    let rows: Vec<Vec<&str>> = body
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').collect())
-        .collect();
-    let first = rows
-        .iter()
-        .position(|r| r[1] == "fault")
-        .expect("a fault row");
-    assert_eq!(rows[first][9], "SAF-4");
-    let v_before: f64 = rows[first - 1][2].parse().unwrap();
-    let v_at: f64 = rows[first][2].parse().unwrap();
-    assert!(v_before > 0.05, "it was moving when the IMU fell silent");
-    assert!(
-        v_at > 0.0 && v_at < v_before,
-        "a controlled stop: {v_before} then {v_at}"
-    );
+    assert_controlled_saf_4_stop(&run.out, &run.replay_rows());
 }
 
 #[test]
 fn a_log_cut_off_by_a_crash_replays_up_to_its_last_complete_step_and_says_so() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("full.mcap");
-    let out = ok(&torso(&[
-        "run",
-        "--duration",
-        "3",
-        "--log",
-        log.to_str().unwrap(),
-    ]));
-    let steps = steps_of(&out);
-    let bytes = std::fs::read(&log).unwrap();
-    let cut = dir.path().join("cut.mcap");
+    let run = logged_run(&["--duration", "3"]);
+    let steps = steps_of(&run.out);
+    let bytes = std::fs::read(&run.log).unwrap();
+    let cut = run.dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
     let r = torso(&["replay", "--input", cut.to_str().unwrap()]);
     let said = ok(&r);
@@ -328,18 +313,8 @@ fn dac_volts(stdout: &str) -> (f64, f64) {
 
 #[test]
 fn emulated_hardware_drives_the_simulated_device_through_the_real_drivers() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("emu.mcap");
-    let csv = dir.path().join("emu.csv");
-    let out = ok(&torso(&[
-        "run",
-        "--source",
-        "emulated",
-        "--duration",
-        "4",
-        "--log",
-        log.to_str().unwrap(),
-    ]));
+    let run = logged_run(&["--source", "emulated", "--duration", "4"]);
+    let out = &run.out;
     // The ADC was read, both IMUs streamed LPBUS over their ptys, nothing failed.
     let adc = out.lines().find(|l| l.starts_with("ADC: ")).unwrap();
     let scans: u64 = adc["ADC: ".len()..]
@@ -360,14 +335,8 @@ fn emulated_hardware_drives_the_simulated_device_through_the_real_drivers() {
     assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
     assert!(out.contains("watchdog tripped 0 times"), "{out}");
     // The rider drove it, and the log replays bit for bit.
-    ok(&torso(&[
-        "replay",
-        "--input",
-        log.to_str().unwrap(),
-        "--output",
-        csv.to_str().unwrap(),
-    ]));
-    let seen = python_reads(&log, Some(&csv));
+    let (_, csv) = run.replay();
+    let seen = python_reads(&run.log, Some(&csv));
     assert_eq!(seen["replay_identical"], true);
     assert!(seen["moving_commands"].as_u64().unwrap() > 50, "{seen}");
 }
@@ -377,21 +346,18 @@ fn emulated_wheel_speed_wiring_drives_too_and_ends_at_zero_volts() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("torso.toml");
     std::fs::write(&cfg, "[hardware.drive]\nmode = \"wheels\"\n").unwrap();
-    let log = dir.path().join("wheels.mcap");
-    let out = ok(&torso(&[
-        "run",
+    let run = logged_run(&[
         "--source",
         "emulated",
         "--config",
         cfg.to_str().unwrap(),
         "--duration",
         "4",
-        "--log",
-        log.to_str().unwrap(),
-    ]));
-    let (a, b) = dac_volts(&out);
+    ]);
+    let out = &run.out;
+    let (a, b) = dac_volts(out);
     assert_eq!((a, b), (0.0, 0.0), "{out}");
-    let seen = python_reads(&log, None);
+    let seen = python_reads(&run.log, None);
     assert!(seen["moving_commands"].as_u64().unwrap() > 50, "{seen}");
     // The simulated device moved with what the wheels' volts and direction lines said: it
     // reached driving speed, which the rider only asks for while the device follows.
@@ -405,38 +371,13 @@ fn emulated_wheel_speed_wiring_drives_too_and_ends_at_zero_volts() {
 
 /// Runs the emulated device with a fault, replays the log, and returns (stdout, replay rows).
 fn emulated_with_fault(fault: &str) -> (String, Vec<Vec<String>>) {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("fault.mcap");
-    let csv = dir.path().join("fault.csv");
-    let out = ok(&torso(&[
-        "run",
-        "--source",
-        "emulated",
-        "--duration",
-        "6",
-        "--fault",
-        fault,
-        "--log",
-        log.to_str().unwrap(),
-    ]));
-    ok(&torso(&[
-        "replay",
-        "--input",
-        log.to_str().unwrap(),
-        "--output",
-        csv.to_str().unwrap(),
-    ]));
-    let rows = std::fs::read_to_string(&csv)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (out, rows)
+    let run = logged_run(&["--source", "emulated", "--duration", "6", "--fault", fault]);
+    let rows = run.replay_rows();
+    (run.out, rows)
 }
 
 /// A latched SAF-4 fault after motion, reached by a controlled stop (not a jump to zero),
-/// ending at zero with the DAC at neutral.
+/// ending at zero (with the DAC at neutral when there is one).
 fn assert_controlled_saf_4_stop(out: &str, rows: &[Vec<String>]) {
     assert!(out.contains("final state: fault"), "{out}");
     let first = rows
@@ -455,8 +396,10 @@ fn assert_controlled_saf_4_stop(out: &str, rows: &[Vec<String>]) {
         "a ramp, not a jump"
     );
     assert_eq!(v(rows.len() - 1), 0.0);
-    let (a, b) = dac_volts(out);
-    assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
+    if out.contains("drive: DAC") {
+        let (a, b) = dac_volts(out);
+        assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
+    }
 }
 
 #[test]
