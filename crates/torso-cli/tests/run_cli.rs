@@ -331,7 +331,7 @@ fn emulated_hardware_drives_the_simulated_device_through_the_real_drivers() {
     }
     assert!(out.contains("sample-to-command latency"), "{out}");
     // At the end the DAC holds the joystick centre: 2.5 V on both axes (the defaults).
-    let (a, b) = dac_volts(&out);
+    let (a, b) = dac_volts(out);
     assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
     assert!(out.contains("watchdog tripped 0 times"), "{out}");
     // The rider drove it, and the log replays bit for bit.
