@@ -190,6 +190,15 @@ pub fn run(a: RunArgs) -> Result<()> {
     if !a.fault.is_empty() && kind != "emulated" {
         bail!("--fault injects faults into emulated hardware: use it with --source emulated");
     }
+    // The reference for the wake-up jitter, before any thread of the run exists (the drive's
+    // watchdog among them: it would see a loop that is not running yet).
+    let bare = a.baseline.filter(|&n| n > 0).map(|n| {
+        eprintln!("timing {n} wake-ups of a bare sleep loop first ...");
+        torso_runtime::rt::stats::percentiles(&torso_runtime::rt::clock::bare_wakeups(
+            device.rate_hz,
+            n,
+        ))
+    });
     let given = a.profile.as_deref().map(read_profile_file).transpose()?;
     let (mut source, profile): (Box<dyn Source>, Option<ProfileFile>) = match kind {
         "sim" => {
@@ -335,13 +344,6 @@ pub fn run(a: RunArgs) -> Result<()> {
             })
             .context("cannot start the status thread")?
     };
-    let bare = a.baseline.filter(|&n| n > 0).map(|n| {
-        eprintln!("timing {n} wake-ups of a bare sleep loop first ...");
-        torso_runtime::rt::stats::percentiles(&torso_runtime::rt::clock::bare_wakeups(
-            device.rate_hz,
-            n,
-        ))
-    });
     let mut clock = Monotonic::start();
     let report = run_loop(
         &mut controller,
