@@ -328,6 +328,47 @@ fn table() -> Vec<Case> {
             ],
             "r.toml: `calibration.alpha`: expected one value per FSR",
         ),
+        case(
+            &["replay", "--input", "log.mcap"],
+            &[("log.mcap", "not an MCAP file")],
+            "log.mcap: not a readable MCAP log: it does not start with the MCAP magic bytes",
+        ),
+        case(
+            &["replay", "--input", "f.csv"],
+            &[("f.csv", &frames_ok)],
+            "--output OUT.csv is required to replay f.csv",
+        ),
+        // torso run (checks that need no loop)
+        case(
+            &["run", "--rate", "1000"],
+            &[],
+            "--rate 1000: expected a loop rate above 0 and at most 400 Hz",
+        ),
+        case(
+            &["run", "--source", "replay", "log.mcap"],
+            &[("log.mcap", "not an MCAP file")],
+            "log.mcap: not a readable MCAP log",
+        ),
+        case(
+            &["run", "--source", "hardware", "--config", "t.toml"],
+            &[("t.toml", "[loop]\nrate_hz = 100.0\n")],
+            "--source hardware: t.toml has no [hardware] section",
+        ),
+        case(
+            &["run", "--source", "emulated", "--fault", "adc-stall"],
+            &[],
+            "--fault adc-stall: expected KIND@SECONDS",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[hardware]\nadc_channels = [0, 1, 2, 3, 9]\n")],
+            "t.toml: `hardware.adc_channels[4]`: expected an input 0 to 7, found 9",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[hardware]\nled_line = 17\n")],
+            "t.toml: `hardware.led_line`: expected a line not already used by hardware.drdy_line, found 17",
+        ),
         // torso eval / stats
         case(
             &["eval", "path", "--reference", "ref.csv", "--track", "t.csv"],
