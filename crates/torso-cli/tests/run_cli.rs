@@ -420,6 +420,42 @@ fn saf_4_emulated_adc_stall_drdy_never_falls_gives_a_controlled_stop() {
 }
 
 #[test]
+fn saf_7_the_emulated_e_stop_line_stops_the_device_at_once() {
+    let (out, rows) = emulated_with_fault("estop@3.5");
+    assert!(out.contains("final state: estop"), "{out}");
+    let first = rows
+        .iter()
+        .position(|r| r[1] == "estop")
+        .expect("an estop row");
+    assert_eq!(rows[first][9], "SAF-7");
+    let v = |i: usize| rows[i][2].parse::<f64>().unwrap();
+    assert!(v(first - 1) > 0.05, "moving when the e-stop came");
+    assert_eq!(
+        (v(first), rows[first][3].parse::<f64>().unwrap()),
+        (0.0, 0.0)
+    );
+    let (a, b) = dac_volts(&out);
+    assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
+}
+
+#[test]
+fn a_log_is_a_source_too_every_logged_step_runs_again() {
+    let run = logged_run(&["--duration", "2"]);
+    let steps = steps_of(&run.out);
+    let again = ok(&torso(&[
+        "run",
+        "--source",
+        "replay",
+        run.log.to_str().unwrap(),
+    ]));
+    assert!(
+        again.contains(&format!("ended: replayed all {steps} steps")),
+        "{again}"
+    );
+    assert_eq!(steps_of(&again), steps);
+}
+
+#[test]
 fn saf_10_a_stalled_loop_trips_the_watchdog_which_puts_the_drive_in_neutral() {
     let (out, rows) = emulated_with_fault("loop-stall@3.5:0.4");
     assert!(out.contains("watchdog tripped 1 times"), "{out}");

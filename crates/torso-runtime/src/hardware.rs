@@ -44,6 +44,10 @@ pub struct HardwareSection {
     /// clears only by restarting `torso run`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reset_input_line: Option<u32>,
+    /// An e-stop input's line (SAF-7): a normally-closed switch to ground with a pull-up, so
+    /// the line reads high when the switch is pressed *or a wire breaks*; high means stop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estop_input_line: Option<u32>,
     /// ADC input (AIN0–AIN7, single-ended against AINCOM) of each FSR, in `fsr.locations`
     /// order.
     pub adc_channels: Vec<u8>,
@@ -81,6 +85,7 @@ impl Default for HardwareSection {
             button_active_low: true,
             led_line: 6,
             reset_input_line: None,
+            estop_input_line: None,
             adc_channels: vec![0, 1, 2, 3, 4],
             adc_pga: 1,
             adc_rate_sps: 2000.0,
@@ -229,6 +234,9 @@ impl HardwareSection {
         let mut used: Vec<(&str, u32)> = lines.to_vec();
         if let Some(l) = self.reset_input_line {
             used.push(("reset_input_line", l));
+        }
+        if let Some(l) = self.estop_input_line {
+            used.push(("estop_input_line", l));
         }
         if self.drive.mode == DriveMode::Wheels {
             used.push(("drive.left_dir_line", self.drive.left_dir_line));

@@ -80,6 +80,7 @@ button_line = 5                 # the onboard button (calibration gestures, SAF-
 button_active_low = true
 led_line = 6                    # status LED
 # reset_input_line = 12         # a reset input (SAF-8, active low); without it, restart to clear
+# estop_input_line = 13         # an e-stop (SAF-7): NC switch to ground, pull-up; high = stop
 adc_channels = [0, 1, 2, 3, 4]  # ADC input (AIN0-7, against AINCOM) of each FSR, left to right
 adc_pga = 1                     # 1, 2, 4, ..., 64
 adc_rate_sps = 2000.0           # one of the ADS1256 rates (30000 ... 2.5)

@@ -126,6 +126,14 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
                         },
                         h.led_line
                     );
+                    let line = |l: Option<u32>, what: &str| {
+                        l.map_or(format!("no {what}"), |l| format!("{what} on line {l}"))
+                    };
+                    println!(
+                        "  inputs: {} (SAF-8; without one a latched fault clears by restarting), {} (SAF-7; high = stop, so a broken wire stops too)",
+                        line(h.reset_input_line, "reset input"),
+                        line(h.estop_input_line, "e-stop input")
+                    );
                     let fsrs: Vec<String> = h
                         .adc_channels
                         .iter()

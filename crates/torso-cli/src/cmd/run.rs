@@ -71,7 +71,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE")]
     world: Option<PathBuf>,
     /// emulated: inject a fault into the emulated hardware, `KIND@SECONDS` (bar-port-closed,
-    /// base-port-closed, adc-stall, loop-stall:SECONDS); repeatable.
+    /// base-port-closed, adc-stall, estop, loop-stall:SECONDS); repeatable.
     #[arg(long, value_name = "KIND@S")]
     fault: Vec<String>,
     /// Before the run, time this many wake-ups of a bare absolute-deadline sleep loop at the

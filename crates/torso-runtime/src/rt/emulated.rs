@@ -37,12 +37,14 @@ pub enum Fault {
     AdcStall,
     /// The loop itself stalls for this long (s): the watchdog must put the drive in neutral.
     LoopStall(f64),
+    /// The e-stop switch is pressed (its line goes high and stays high).
+    Estop,
 }
 
 impl Fault {
     /// Parses `KIND@SECONDS` (`bar-port-closed@3`, `adc-stall@2.5`, `loop-stall@3:0.5`).
     pub fn parse(s: &str) -> Result<(Fault, f64), String> {
-        let expected = "KIND@SECONDS with KIND one of bar-port-closed, base-port-closed, adc-stall, loop-stall:SECONDS";
+        let expected = "KIND@SECONDS with KIND one of bar-port-closed, base-port-closed, adc-stall, estop, loop-stall:SECONDS";
         let (kind, at) = s
             .split_once('@')
             .ok_or_else(|| format!("{s}: expected {expected}"))?;
@@ -59,6 +61,7 @@ impl Fault {
             ("bar-port-closed", None) => Fault::BarPortClosed,
             ("base-port-closed", None) => Fault::BasePortClosed,
             ("adc-stall", None) => Fault::AdcStall,
+            ("estop", None) => Fault::Estop,
             ("loop-stall", Some(d)) => Fault::LoopStall(
                 d.parse()
                     .ok()
@@ -151,6 +154,8 @@ pub struct EmulatedSource {
     button: EmuLine,
     button_in: torso_io::adda::Button<EmuLine>,
     button_active_low: bool,
+    estop_line: EmuLine,
+    estop_in: torso_io::adda::Button<EmuLine>,
     reverse_is_high: bool,
     faults: Vec<(Fault, f64, bool)>,
     stalls: u32,
@@ -213,6 +218,8 @@ impl EmulatedSource {
             imu("bar", 1, hardware, bar)?,
             imu("base", 2, hardware, base)?,
         ];
+        // The e-stop line reads low while the (normally closed) switch is closed.
+        let estop_line = EmuLine::default();
         let button = EmuLine::default();
         button.set(hardware.button_active_low);
         Ok((
@@ -230,6 +237,8 @@ impl EmulatedSource {
                 button_in: torso_io::adda::Button::new(button.clone(), hardware.button_active_low),
                 button,
                 button_active_low: hardware.button_active_low,
+                estop_in: torso_io::adda::Button::new(estop_line.clone(), false),
+                estop_line,
                 reverse_is_high: hardware.drive.reverse_high,
                 faults: faults.into_iter().map(|(f, t)| (f, t, false)).collect(),
                 stalls: 0,
@@ -255,6 +264,7 @@ impl EmulatedSource {
                     let _ = self.imus[1].emulator.close();
                 }
                 Fault::AdcStall => self.inputs.stall(true),
+                Fault::Estop => self.estop_line.set(true),
                 Fault::LoopStall(d) => {
                     // The loop itself stops here: nothing feeds the watchdog meanwhile.
                     self.stalls += 1;
@@ -302,7 +312,9 @@ impl Source for EmulatedSource {
         }
         self.button.set(truth.button != self.button_active_low);
         let pressed = self.button_in.pressed().unwrap_or(false);
-        Ok(self.slots.frame(t, pressed))
+        let mut frame = self.slots.frame(t, pressed);
+        frame.estop = self.estop_in.pressed().unwrap_or(true);
+        Ok(frame)
     }
 
     fn apply(&mut self, output: &Output, profile: Option<&ProfileFile>) {

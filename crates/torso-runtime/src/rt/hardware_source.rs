@@ -1,6 +1,6 @@
 //! The `hardware` source: the paper's device as `[hardware]` wires it. The ADS1256 is read on
 //! the FSR reader thread, each LPMS-B2 on its driver's reader thread, the button (and the
-//! optional reset input) on the loop; the command goes out through the DAC8532 behind the
+//! optional reset and e-stop inputs) on the loop; the command goes out through the DAC8532 behind the
 //! watchdog, and the LED shows the state (on: armed or driving; blinking: calibrating or
 //! latched fault; off: otherwise). Nothing here can be tested without the board: the same
 //! drivers run end to end against emulated chips in the `emulated` source.
@@ -34,6 +34,7 @@ pub struct HardwareSource {
     mapping: DriveMapping,
     button: Button<CdevPin>,
     reset: Option<Button<CdevPin>>,
+    estop: Option<Button<CdevPin>>,
     led: Led<CdevPin>,
     led_on: Option<bool>,
     button_errors: u64,
@@ -104,6 +105,11 @@ impl HardwareSource {
             .reset_input_line
             .map(|l| open_button(chip, l, true).map_err(|e| e.to_string()))
             .transpose()?;
+        // Reads "pressed" when the line is high: pressed, or a broken wire.
+        let estop = h
+            .estop_input_line
+            .map(|l| open_button(chip, l, false).map_err(|e| e.to_string()))
+            .transpose()?;
         let led = open_led(chip, h.led_line, false).map_err(|e| e.to_string())?;
         Ok(HardwareSource {
             slots,
@@ -113,6 +119,7 @@ impl HardwareSource {
             mapping,
             button,
             reset,
+            estop,
             led,
             led_on: None,
             button_errors: 0,
@@ -136,6 +143,10 @@ impl Source for HardwareSource {
         let mut frame = self.slots.frame(t, pressed);
         if let Some(r) = &mut self.reset {
             frame.reset = r.pressed().unwrap_or(false);
+        }
+        if let Some(e) = &mut self.estop {
+            // A line that cannot be read is a stop.
+            frame.estop = e.pressed().unwrap_or(true);
         }
         Ok(frame)
     }
