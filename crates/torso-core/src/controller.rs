@@ -13,11 +13,11 @@ use crate::config::{ConfigError, Device};
 use crate::cop::{Contact, centre_of_pressure};
 use crate::fsr::{Reading, offset_corrected};
 use crate::gesture::{Gesture, GestureDetector};
-use crate::mapping::Mapping;
+use crate::mapping::{MapOutput, Mapping};
 use crate::profile::{CalibrationSection, ProfileFile};
 use crate::smoothing::Smoother;
-use crate::supervisor::{Conditions, Rule, State, Supervisor};
-use crate::timing::StepClock;
+use crate::supervisor::{Conditions, Decision, Rule, State, Supervisor};
+use crate::timing::{StepClock, Tick};
 use crate::{Channels, MAX_FSRS, deg_from_rad};
 
 /// The bending rate (SAF-3) is measured over at least this much time (s): two bar samples at
@@ -150,6 +150,58 @@ impl core::fmt::Debug for Controller {
     }
 }
 
+/// What stage 1 found in this step's samples.
+struct Intake {
+    /// SAF-5: an implausible sample (or a channel saturated too long).
+    implausible: bool,
+    /// A new FSR sample arrived.
+    fresh_g: bool,
+    /// A new sample from either IMU arrived.
+    fresh_imu: bool,
+    /// A new bar IMU sample arrived.
+    fresh_bar: bool,
+    /// SAF-4: a source that has reported is older than its timeout.
+    stale: bool,
+    /// Every source has reported at least once.
+    sources_seen: bool,
+}
+
+/// Stage 2: the bending angle.
+struct Bending {
+    /// The bend before the neutral offset (rad), once both IMUs reported.
+    raw: Option<f64>,
+    /// The bend with the neutral offset removed (rad).
+    theta_b: Option<f64>,
+    /// SAF-3: fall angle or rate exceeded.
+    fall: bool,
+}
+
+/// Stage 3: the mapping and the smoothed command.
+struct Mapped {
+    /// Offset-corrected conductances (µS), the first `fsr_count` in use.
+    lambda: [f64; MAX_FSRS],
+    /// The mapping's output, with a complete profile and a bending angle.
+    map: Option<MapOutput>,
+    /// The rider presses the support.
+    contact: bool,
+    /// `θ_b` inside the dead zone.
+    in_dead_zone: bool,
+    /// `θ_b` at or beyond a safety threshold.
+    over_bend: bool,
+    /// The unsmoothed command `(v, w)`.
+    raw: (f64, f64),
+    /// The smoothed command `(v, w)`, before the supervisor.
+    smooth: (f64, f64),
+}
+
+/// Stage 4: what gestures and calibrations say this step.
+struct Calib {
+    /// A calibration event.
+    event: Option<CalibrationEvent>,
+    /// The cue to show.
+    cue: Cue,
+}
+
 fn plausible_quat(q: Quat) -> bool {
     q.is_finite() && libm::fabs(q.norm() - 1.0) <= QUATERNION_NORM_TOLERANCE
 }
@@ -259,9 +311,25 @@ impl Controller {
     }
 
     /// Runs one control step at the caller's time `t` (seconds).
+    ///
+    /// The stages run in this order, each in its own method: take in the samples
+    /// ([`Self::take_in`]), the bending angle and rate ([`Self::bending`]), the mapping and
+    /// smoothing ([`Self::map_and_smooth`]), gestures and calibration
+    /// ([`Self::gestures_and_calibration`]), and supervision ([`Self::supervise`]), which has the
+    /// last word on the command.
     pub fn step(&mut self, inp: &Inputs<'_>, t: f64) -> Output {
         let tick = self.clock.tick(t);
-        let now = tick.now;
+        let intake = self.take_in(inp, tick.now);
+        let bending = self.bending(intake.fresh_bar, tick.now);
+        let mapped = self.map_and_smooth(bending.theta_b, tick.dt);
+        let calib = self.gestures_and_calibration(inp.button, tick.now, &intake, &bending, &mapped);
+        let (d, calib) = self.supervise(inp, tick, &intake, &bending, &mapped, calib);
+        self.output(&d, &bending, &mapped, calib)
+    }
+
+    /// Stage 1: takes in this step's FSR and IMU samples, checks them (SAF-5) and their age
+    /// (SAF-4).
+    fn take_in(&mut self, inp: &Inputs<'_>, now: f64) -> Intake {
         let n = self.device.fsr_count();
         let lim = self.device.safety;
         let mut implausible = false;
@@ -324,20 +392,32 @@ impl Controller {
             || age(self.bar_at, lim.imu_timeout_s)
             || age(self.base_at, lim.imu_timeout_s);
         let sources_seen = self.fsr_at.is_some() && self.bar_at.is_some() && self.base_at.is_some();
+        Intake {
+            implausible,
+            fresh_g,
+            fresh_imu,
+            fresh_bar,
+            stale,
+            sources_seen,
+        }
+    }
 
-        // Bending angle and rate.
-        let theta_raw = (self.bar_at.is_some() && self.base_at.is_some())
+    /// Stage 2: the bending angle `θ_b` (offset removed) and its rate, and whether they mean a
+    /// fall (SAF-3).
+    fn bending(&mut self, fresh_bar: bool, now: f64) -> Bending {
+        let lim = self.device.safety;
+        let raw = (self.bar_at.is_some() && self.base_at.is_some())
             .then(|| self.device.bend.raw_bend_rad(self.base, self.bar));
         let offset_rad = self
             .offsets
             .as_ref()
             .map_or(0.0, |(_, deg)| crate::rad_from_deg(*deg));
-        let theta_b = theta_raw.map(|r| r - offset_rad);
+        let theta_b = raw.map(|r| r - offset_rad);
         // The bending rate is measured between bar (torso) samples: the base may report in
         // other rows, and counting those as updates would divide a bar step by half its period.
         // It is taken over at least RATE_WINDOW_S of arrival time, so samples that arrive in a
         // burst (Bluetooth) are not divided by their tiny arrival gaps.
-        if fresh_bar && let Some(th) = theta_raw {
+        if fresh_bar && let Some(th) = raw {
             match self.theta_prev {
                 None => self.theta_prev = Some((th, now)),
                 Some((prev, at)) if now - at >= RATE_WINDOW_S => {
@@ -350,27 +430,29 @@ impl Controller {
         let fall = theta_b.is_some_and(|th| libm::fabs(th) > lim.fall_angle_rad)
             || libm::fabs(self.theta_rate) > lim.fall_rate_radps
             || !self.theta_rate.is_finite();
+        Bending { raw, theta_b, fall }
+    }
 
-        // Offset-corrected conductances.
+    /// Stage 3: offset-corrected conductances, the mapping (with a complete profile and a
+    /// bending angle) and the smoothing of its command.
+    fn map_and_smooth(&mut self, theta_b: Option<f64>, dt: Option<f64>) -> Mapped {
+        let n = self.device.fsr_count();
         let mut lambda = [0.0f64; MAX_FSRS];
         for i in 0..n {
             let off = self.offsets.as_ref().map_or(0.0, |(o, _)| o[i]);
             lambda[i] = offset_corrected(self.g_us[i], off);
         }
-        let lambda = &lambda[..n];
-
-        // Mapping (only with a complete profile and a bending angle).
         let t_in = &self.device.thresholds;
         let in_dead_zone = theta_b.is_some_and(|th| th >= t_in.bt && th <= t_in.ft);
         let (map, contact) = match (&self.mapping, theta_b) {
             (Some(m), Some(th)) => {
-                let o = m.map(th, lambda);
+                let o = m.map(th, &lambda[..n]);
                 (Some(o), o.contact)
             }
             _ => {
                 let ones = [1.0; MAX_FSRS];
                 let c = centre_of_pressure(
-                    lambda,
+                    &lambda[..n],
                     &ones[..n],
                     &self.device.locations,
                     self.device.contact_threshold_us,
@@ -379,14 +461,31 @@ impl Controller {
             }
         };
         let over_bend = theta_b.is_some_and(|th| th >= t_in.fst || th <= t_in.bst);
-        let (v_raw, w_raw) = map.map_or((0.0, 0.0), |o| (o.v, o.w));
-        let (v_smooth, w_smooth) = self
-            .smoother
-            .step(v_raw, w_raw, tick.dt.unwrap_or(f64::NAN));
+        let raw = map.map_or((0.0, 0.0), |o| (o.v, o.w));
+        let smooth = self.smoother.step(raw.0, raw.1, dt.unwrap_or(f64::NAN));
+        Mapped {
+            lambda,
+            map,
+            contact,
+            in_dead_zone,
+            over_bend,
+            raw,
+            smooth,
+        }
+    }
 
-        // Gestures start calibrations only while disarmed or armed.
+    /// Stage 4: button gestures (only while disarmed or armed) and the running calibrations.
+    fn gestures_and_calibration(
+        &mut self,
+        button: bool,
+        now: f64,
+        intake: &Intake,
+        bending: &Bending,
+        mapped: &Mapped,
+    ) -> Calib {
+        let n = self.device.fsr_count();
         let mut event = None;
-        let gesture = self.gestures.update(inp.button, now);
+        let gesture = self.gestures.update(button, now);
         if let Some(g) = gesture
             && !self.calibrating()
             && matches!(self.supervisor.state(), State::Disarmed | State::Armed)
@@ -397,8 +496,8 @@ impl Controller {
         // Feed running calibrations.
         let mut cue = Cue::IDLE;
         if let Some(cal) = &mut self.neutral {
-            let g = fresh_g.then_some(&self.g_us[..n]);
-            let th = if fresh_imu { theta_raw } else { None };
+            let g = intake.fresh_g.then_some(&self.g_us[..n]);
+            let th = if intake.fresh_imu { bending.raw } else { None };
             match cal.update(now, g, th) {
                 None => cue = cal.cue(now),
                 Some(result) => {
@@ -415,8 +514,12 @@ impl Controller {
                 }
             }
         } else if self.direction_active {
-            let l = fresh_g.then_some(lambda);
-            let th = if fresh_imu { theta_b } else { None };
+            let l = intake.fresh_g.then_some(&mapped.lambda[..n]);
+            let th = if intake.fresh_imu {
+                bending.theta_b
+            } else {
+                None
+            };
             let result = match &self.offsets {
                 Some((o, th0)) => self.direction.update(now, l, th, &self.device, (o, *th0)),
                 None => Some(Err(Rejection::NeedsNeutral)),
@@ -434,24 +537,38 @@ impl Controller {
                 }
             }
         }
+        Calib { event, cue }
+    }
 
+    /// Stage 5: the supervisor decides the command (it has the last word); a fault or e-stop
+    /// aborts a running calibration, and the smoothing filter is pulled to what the device may
+    /// do.
+    fn supervise(
+        &mut self,
+        inp: &Inputs<'_>,
+        tick: Tick,
+        intake: &Intake,
+        bending: &Bending,
+        mapped: &Mapped,
+        mut calib: Calib,
+    ) -> (Decision, Calib) {
         let reset_edge = inp.reset && !self.reset_prev;
         self.reset_prev = inp.reset;
         let cond = Conditions {
             tick,
             profile_ready: self.mapping.is_some(),
-            sources_seen,
-            stale,
-            implausible,
-            fall,
+            sources_seen: intake.sources_seen,
+            stale: intake.stale,
+            implausible: intake.implausible,
+            fall: bending.fall,
             estop: inp.estop,
             reset_edge,
-            over_bend,
-            in_dead_zone,
+            over_bend: mapped.over_bend,
+            in_dead_zone: mapped.in_dead_zone,
             calibrating: self.calibrating(),
-            contact,
+            contact: mapped.contact,
         };
-        let d = self.supervisor.step(&cond, (v_smooth, w_smooth));
+        let d = self.supervisor.step(&cond, mapped.smooth);
 
         // A fault or e-stop aborts a running calibration (the old profile stays).
         if matches!(d.state, State::Fault | State::Estop) && self.calibrating() {
@@ -462,8 +579,8 @@ impl Controller {
             };
             self.neutral = None;
             self.direction_active = false;
-            cue = Cue::IDLE;
-            event = Some(CalibrationEvent::Rejected(
+            calib.cue = Cue::IDLE;
+            calib.event = Some(CalibrationEvent::Rejected(
                 kind,
                 Rejection::Interrupted {
                     rule: d.rule.map_or("a fault", Rule::id),
@@ -474,8 +591,12 @@ impl Controller {
         if !matches!(d.state, State::Driving | State::Armed) {
             self.smoother.reset_to(d.v, d.w);
         }
+        (d, calib)
+    }
 
-        let m = map.unwrap_or(crate::mapping::MapOutput {
+    /// The step's output: the supervisor's command and every internal.
+    fn output(&self, d: &Decision, bending: &Bending, mapped: &Mapped, calib: Calib) -> Output {
+        let m = mapped.map.unwrap_or(MapOutput {
             delta: None,
             p: 0.0,
             theta_fm: self.device.theta_fm_default,
@@ -483,29 +604,29 @@ impl Controller {
             w_w: 0.0,
             v: 0.0,
             w: 0.0,
-            over_bend,
-            contact,
+            over_bend: mapped.over_bend,
+            contact: mapped.contact,
             posture: None,
         });
         Output {
             v: d.v,
             w: d.w,
-            v_raw,
-            w_raw,
-            v_smooth,
-            w_smooth,
-            theta_b,
+            v_raw: mapped.raw.0,
+            w_raw: mapped.raw.1,
+            v_smooth: mapped.smooth.0,
+            w_smooth: mapped.smooth.1,
+            theta_b: bending.theta_b,
             theta_rate: self.theta_rate,
             delta: m.delta,
             p: m.p,
             w_v: m.w_v,
             w_w: m.w_w,
-            contact,
-            over_bend,
+            contact: mapped.contact,
+            over_bend: mapped.over_bend,
             state: d.state,
             rule: d.rule,
-            cue,
-            event,
+            cue: calib.cue,
+            event: calib.event,
         }
     }
 }
