@@ -113,7 +113,13 @@ pub struct Cue {
     pub progress: f64,
     /// Which hold (1-based) of the 11, for direction calibration.
     pub hold: Option<u8>,
+    /// A drive profile was just selected: its number (1-based), shown for [`ANNOUNCE_S`]
+    /// after the change (e.g. as that many blinks, or its name on a display).
+    pub drive_profile: Option<u8>,
 }
+
+/// How long the cue announces a newly selected drive profile (s).
+pub const ANNOUNCE_S: f64 = 2.0;
 
 impl Cue {
     /// No calibration running.
@@ -122,6 +128,7 @@ impl Cue {
         phase_left_s: 0.0,
         progress: 0.0,
         hold: None,
+        drive_profile: None,
     };
 }
 
@@ -240,6 +247,7 @@ impl NeutralCalibration {
             phase_left_s: NEUTRAL_WINDOW_S - el,
             progress: el / NEUTRAL_WINDOW_S,
             hold: None,
+            drive_profile: None,
         }
     }
 
@@ -392,6 +400,7 @@ impl DirectionCalibration {
                 phase_left_s: LEAD_IN_S - rel,
                 progress,
                 hold: None,
+                drive_profile: None,
             },
             Slot::Hold { k, used } => {
                 let posture = CalPosture::ALL[HOLD_POSTURES[k]];
@@ -406,6 +415,7 @@ impl DirectionCalibration {
                     phase_left_s: left,
                     progress,
                     hold: Some(k as u8 + 1),
+                    drive_profile: None,
                 }
             }
             Slot::Done => Cue {

@@ -6,7 +6,7 @@ use crate::bend::{Axis, BendGeometry};
 use crate::fsr::Divider;
 use crate::joystick::{Gate, Joystick};
 use crate::magnitude::Thresholds;
-use crate::smoothing::SmoothingMode;
+use crate::smoothing::{OneEuroParams, SmoothingMode};
 use crate::{Channels, MAX_FSRS, rad_from_deg};
 use core::fmt;
 
@@ -75,6 +75,17 @@ pub enum Problem {
     Mirrored,
     /// The calibration points do not determine the quadratic `k_FM(δ)`.
     Singular,
+    /// One value of a drive profile (`[[mapping.drive_profiles]]`) is out of range.
+    DriveProfile {
+        /// The profile's index (0-based, in file order).
+        index: usize,
+        /// The profile's key, e.g. `v_max_mps`.
+        field: &'static str,
+        /// What was expected.
+        expected: &'static str,
+        /// The value found (for `name`, its length in characters).
+        found: f64,
+    },
 }
 
 /// The order the thresholds must keep, as printed in messages.
@@ -193,6 +204,15 @@ impl fmt::Display for KeyedProblem<'_> {
                 f,
                 "expected postures that determine the quadratic k_FM(delta) (at least 3 distinct deltas)"
             ),
+            Problem::DriveProfile {
+                index,
+                field,
+                expected,
+                found,
+            } => write!(
+                f,
+                "drive_profiles[{index}].{field}: expected {expected}, found {found}"
+            ),
         }
     }
 }
@@ -307,6 +327,8 @@ pub struct FsrSection {
     pub contact_threshold_us: f64,
     /// Readings at or above this fraction of `supply_voltage` count as saturated (SAF-5).
     pub saturation_fraction: f64,
+    /// `[fsr.offset_tracking]`: drift-free offsets (off by default).
+    pub offset_tracking: OffsetTrackingSection,
 }
 
 impl Default for FsrSection {
@@ -317,6 +339,45 @@ impl Default for FsrSection {
             divider_resistor_ohm: 10_000.0,
             contact_threshold_us: 5.0,
             saturation_fraction: 0.995,
+            offset_tracking: OffsetTrackingSection::default(),
+        }
+    }
+}
+
+/// `[fsr.offset_tracking]`: the FSR offsets follow slow drift (creep) while the rider rests.
+///
+/// While the device is `armed` and at rest, with `θ_b` in the dead zone and every channel's
+/// reading steady (standard deviation at most `max_sd_us`) for `quiet_s`, the offsets move
+/// `gain` of the way toward the mean reading of that time, never further than the bound
+/// `max(max_shift_us, max_shift_fraction · G0_i)` from the calibrated offset `G0_i`. A reading
+/// beyond its bound is not followed: the controller asks for a new neutral calibration instead.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct OffsetTrackingSection {
+    /// Whether the offsets follow drift.
+    pub enabled: bool,
+    /// How long the rider must rest, steady, before one adjustment (s).
+    pub quiet_s: f64,
+    /// The largest standard deviation of a channel over that time that counts as steady (µS).
+    pub max_sd_us: f64,
+    /// Fraction of the way toward the resting reading that one adjustment moves, in `(0, 1]`.
+    pub gain: f64,
+    /// Bound on an offset's distance from its calibrated value, as a fraction of that value.
+    pub max_shift_fraction: f64,
+    /// Smallest bound (µS), for channels whose calibrated offset is near zero.
+    pub max_shift_us: f64,
+}
+
+impl Default for OffsetTrackingSection {
+    fn default() -> Self {
+        OffsetTrackingSection {
+            enabled: false,
+            quiet_s: 5.0,
+            max_sd_us: 1.0,
+            gain: 0.5,
+            max_shift_fraction: 0.25,
+            max_shift_us: 1.0,
         }
     }
 }
@@ -361,6 +422,97 @@ pub struct MappingSection {
     pub w_max_radps: f64,
     pub smoothing: SmoothingMode,
     pub smoothing_tau_s: f64,
+    /// A small angular command while reversing (off by default, as in the paper).
+    pub backward_turning: bool,
+    /// The largest angular speed while reversing (rad/s), at most `w_max_radps`.
+    pub backward_turn_max_radps: f64,
+    /// How long the button must be held to select the next drive profile (s).
+    pub drive_profile_hold_s: f64,
+    /// `[mapping.one_euro]`: the One Euro filter of `smoothing = "one_euro"`.
+    pub one_euro: OneEuroSection,
+    /// `[mapping.stop_assist]`: faster falling edge and an exact zero in the dead zone.
+    pub stop_assist: StopAssistSection,
+    /// `[[mapping.drive_profiles]]`: named speed and acceleration sets; none by default.
+    pub drive_profiles: heapless::Vec<DriveProfileSection, MAX_DRIVE_PROFILES>,
+}
+
+/// Most drive profiles a configuration may list.
+pub const MAX_DRIVE_PROFILES: usize = 8;
+
+/// Longest drive profile name (characters).
+pub const MAX_PROFILE_NAME: usize = 24;
+
+/// Shortest hold (s) that may select a drive profile: well clear of a long press (0.5 s).
+pub const MIN_DRIVE_PROFILE_HOLD_S: f64 = 1.5;
+
+/// `[mapping.one_euro]`: the One Euro filter (Casiez et al., CHI 2012) on `θ_b` and `δ`.
+///
+/// The cutoff is `min_cutoff_hz + beta · |rate|`, the rate low-passed at `d_cutoff_hz`; `θ_b`
+/// enters in units of `theta_fm_default_deg` and `δ` in sensor-location units, so one `beta`
+/// serves both. Tune with the rider still first: lower `min_cutoff_hz` until the jitter at rest
+/// is acceptable; then raise `beta` until quick leans no longer lag.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct OneEuroSection {
+    /// Cutoff at rest (Hz): lower removes more jitter and adds delay to slow movements.
+    pub min_cutoff_hz: f64,
+    /// Cutoff increase per unit of rate (Hz per unit/s): higher follows quick movements sooner.
+    pub beta: f64,
+    /// Cutoff of the rate estimate (Hz).
+    pub d_cutoff_hz: f64,
+}
+
+impl Default for OneEuroSection {
+    fn default() -> Self {
+        OneEuroSection {
+            min_cutoff_hz: 1.0,
+            beta: 1.0,
+            d_cutoff_hz: 1.0,
+        }
+    }
+}
+
+/// `[mapping.stop_assist]`: when the demanded magnitude falls, the EMA follows with
+/// `fall_tau_s` instead of `smoothing_tau_s`; once `θ_b` has stayed in the dead zone for
+/// `zero_after_s`, the smoothed command is exactly zero. The supervisor's deceleration limits
+/// still act last.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct StopAssistSection {
+    /// Whether the stop assist acts.
+    pub enabled: bool,
+    /// Time constant of a falling magnitude (s), at most `smoothing_tau_s`.
+    pub fall_tau_s: f64,
+    /// Time in the dead zone after which the smoothed command is zero (s).
+    pub zero_after_s: f64,
+}
+
+impl Default for StopAssistSection {
+    fn default() -> Self {
+        StopAssistSection {
+            enabled: false,
+            fall_tau_s: 0.03,
+            zero_after_s: 0.1,
+        }
+    }
+}
+
+/// One `[[mapping.drive_profiles]]` entry: a named speed and acceleration set, never above the
+/// device's own `mapping.v_max_mps`, `mapping.w_max_radps` and `safety.max_accel_mps2`.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct DriveProfileSection {
+    /// The name the cue and the log show, e.g. `"indoor"`.
+    pub name: heapless::String<MAX_PROFILE_NAME>,
+    /// Top linear speed (m/s).
+    pub v_max_mps: f64,
+    /// Top angular speed (rad/s).
+    pub w_max_radps: f64,
+    /// Linear acceleration limit (m/s²).
+    pub max_accel_mps2: f64,
 }
 
 impl Default for MappingSection {
@@ -378,6 +530,12 @@ impl Default for MappingSection {
             w_max_radps: 1.0,
             smoothing: SmoothingMode::Ema,
             smoothing_tau_s: 0.0949,
+            backward_turning: false,
+            backward_turn_max_radps: 0.3,
+            drive_profile_hold_s: 3.0,
+            one_euro: OneEuroSection::default(),
+            stop_assist: StopAssistSection::default(),
+            drive_profiles: heapless::Vec::new(),
         }
     }
 }
@@ -487,6 +645,47 @@ pub struct SafetyLimits {
     pub max_consecutive_overruns: u32,
 }
 
+/// The stop assist in force (see [`StopAssistSection`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopAssist {
+    /// Time constant of a falling magnitude (s).
+    pub fall_tau_s: f64,
+    /// Time in the dead zone after which the smoothed command is zero (s).
+    pub zero_after_s: f64,
+}
+
+/// A drive profile in force (see [`DriveProfileSection`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveProfile {
+    /// Its name.
+    pub name: heapless::String<MAX_PROFILE_NAME>,
+    /// Top linear speed (m/s).
+    pub v_max: f64,
+    /// Top angular speed (rad/s).
+    pub w_max: f64,
+    /// Linear acceleration limit (m/s²).
+    pub max_accel_mps2: f64,
+}
+
+/// Offset tracking in force (see [`OffsetTrackingSection`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct OffsetTracking {
+    pub quiet_s: f64,
+    pub max_sd_us: f64,
+    pub gain: f64,
+    pub max_shift_fraction: f64,
+    pub max_shift_us: f64,
+}
+
+impl OffsetTracking {
+    /// How far (µS) an offset may move from its calibrated value `g0`.
+    pub fn bound_us(&self, g0: f64) -> f64 {
+        self.max_shift_us
+            .max(self.max_shift_fraction * libm::fabs(g0))
+    }
+}
+
 /// A validated device configuration in SI units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Device {
@@ -514,6 +713,18 @@ pub struct Device {
     pub smoothing: SmoothingMode,
     /// Smoothing time constant (s).
     pub smoothing_tau_s: f64,
+    /// The One Euro filter's parameters (used with [`SmoothingMode::OneEuro`]).
+    pub one_euro: OneEuroParams,
+    /// The stop assist, when enabled.
+    pub stop_assist: Option<StopAssist>,
+    /// The largest angular speed while reversing (rad/s), when backward turning is enabled.
+    pub backward_turn_max_radps: Option<f64>,
+    /// The drive profiles (empty: the device's own limits, as in the paper).
+    pub drive_profiles: heapless::Vec<DriveProfile, MAX_DRIVE_PROFILES>,
+    /// Button hold that selects the next drive profile (s).
+    pub drive_profile_hold_s: f64,
+    /// Offset tracking, when enabled.
+    pub offset_tracking: Option<OffsetTracking>,
     /// Supervisor limits.
     pub safety: SafetyLimits,
     /// Loop rate (Hz).
@@ -714,6 +925,54 @@ impl DeviceConfig {
             m.w_max_radps,
         )?;
         positive("mapping.smoothing_tau_s", m.smoothing_tau_s)?;
+        check(
+            m.backward_turn_max_radps.is_finite()
+                && m.backward_turn_max_radps > 0.0
+                && m.backward_turn_max_radps <= m.w_max_radps,
+            "mapping.backward_turn_max_radps",
+            "a turn rate in (0, mapping.w_max_radps]",
+            m.backward_turn_max_radps,
+        )?;
+        check(
+            m.drive_profile_hold_s.is_finite()
+                && m.drive_profile_hold_s >= MIN_DRIVE_PROFILE_HOLD_S
+                && m.drive_profile_hold_s <= 10.0,
+            "mapping.drive_profile_hold_s",
+            "a hold from 1.5 to 10 s (well clear of the 0.5 s long press)",
+            m.drive_profile_hold_s,
+        )?;
+        let e = &m.one_euro;
+        check(
+            e.min_cutoff_hz.is_finite() && e.min_cutoff_hz > 0.0 && e.min_cutoff_hz <= 50.0,
+            "mapping.one_euro.min_cutoff_hz",
+            "a cutoff in (0, 50] Hz",
+            e.min_cutoff_hz,
+        )?;
+        check(
+            e.beta.is_finite() && e.beta >= 0.0 && e.beta <= 1000.0,
+            "mapping.one_euro.beta",
+            "a number in [0, 1000]",
+            e.beta,
+        )?;
+        check(
+            e.d_cutoff_hz.is_finite() && e.d_cutoff_hz > 0.0 && e.d_cutoff_hz <= 50.0,
+            "mapping.one_euro.d_cutoff_hz",
+            "a cutoff in (0, 50] Hz",
+            e.d_cutoff_hz,
+        )?;
+        let a = &m.stop_assist;
+        check(
+            a.fall_tau_s.is_finite() && a.fall_tau_s > 0.0 && a.fall_tau_s <= m.smoothing_tau_s,
+            "mapping.stop_assist.fall_tau_s",
+            "a time constant in (0, mapping.smoothing_tau_s] (the fall is never slower than the rise)",
+            a.fall_tau_s,
+        )?;
+        check(
+            a.zero_after_s.is_finite() && a.zero_after_s >= 0.0 && a.zero_after_s <= 5.0,
+            "mapping.stop_assist.zero_after_s",
+            "a time from 0 to 5 s",
+            a.zero_after_s,
+        )?;
 
         let s = &self.safety;
         check(
@@ -769,6 +1028,89 @@ impl DeviceConfig {
             s.max_dt_s,
         )?;
 
+        let mut drive_profiles = heapless::Vec::new();
+        for (index, p) in m.drive_profiles.iter().enumerate() {
+            let bad = |field, expected, found| ConfigError {
+                key: "mapping.drive_profiles",
+                problem: Problem::DriveProfile {
+                    index,
+                    field,
+                    expected,
+                    found,
+                },
+            };
+            let name = p.name.trim();
+            if name.is_empty() {
+                return Err(bad("name", "a name that is not blank", 0.0));
+            }
+            if let Some(first) = m.drive_profiles[..index]
+                .iter()
+                .position(|q| q.name.trim() == name)
+            {
+                return Err(bad(
+                    "name",
+                    "a name no earlier profile has (found: the index of the profile with it)",
+                    first as f64,
+                ));
+            }
+            if !(p.v_max_mps.is_finite() && p.v_max_mps > 0.0 && p.v_max_mps <= m.v_max_mps) {
+                return Err(bad(
+                    "v_max_mps",
+                    "a speed in (0, mapping.v_max_mps]",
+                    p.v_max_mps,
+                ));
+            }
+            if !(p.w_max_radps.is_finite() && p.w_max_radps > 0.0 && p.w_max_radps <= m.w_max_radps)
+            {
+                return Err(bad(
+                    "w_max_radps",
+                    "a turn rate in (0, mapping.w_max_radps]",
+                    p.w_max_radps,
+                ));
+            }
+            if !(p.max_accel_mps2.is_finite()
+                && p.max_accel_mps2 > 0.0
+                && p.max_accel_mps2 <= s.max_accel_mps2)
+            {
+                return Err(bad(
+                    "max_accel_mps2",
+                    "an acceleration in (0, safety.max_accel_mps2]",
+                    p.max_accel_mps2,
+                ));
+            }
+            // Capacity is the same as the section's, so this never fails.
+            let _ = drive_profiles.push(DriveProfile {
+                name: p.name.clone(),
+                v_max: p.v_max_mps,
+                w_max: p.w_max_radps,
+                max_accel_mps2: p.max_accel_mps2,
+            });
+        }
+
+        let o = &f.offset_tracking;
+        positive("fsr.offset_tracking.quiet_s", o.quiet_s)?;
+        positive("fsr.offset_tracking.max_sd_us", o.max_sd_us)?;
+        check(
+            o.gain.is_finite() && o.gain > 0.0 && o.gain <= 1.0,
+            "fsr.offset_tracking.gain",
+            "a fraction in (0, 1]",
+            o.gain,
+        )?;
+        check(
+            o.max_shift_fraction.is_finite()
+                && o.max_shift_fraction >= 0.0
+                && o.max_shift_fraction <= 1.0,
+            "fsr.offset_tracking.max_shift_fraction",
+            "a fraction in [0, 1]",
+            o.max_shift_fraction,
+        )?;
+        check(
+            o.max_shift_us.is_finite() && o.max_shift_us >= 0.0 && o.max_shift_us <= 1000.0,
+            "fsr.offset_tracking.max_shift_us",
+            "a conductance from 0 to 1000 uS",
+            o.max_shift_us,
+        )?;
+
         let j = &self.joystick;
         check(
             j.deadzone.is_finite() && (0.0..=0.5).contains(&j.deadzone),
@@ -803,6 +1145,25 @@ impl DeviceConfig {
             w_max: m.w_max_radps,
             smoothing: m.smoothing,
             smoothing_tau_s: m.smoothing_tau_s,
+            one_euro: OneEuroParams {
+                min_cutoff_hz: m.one_euro.min_cutoff_hz,
+                beta: m.one_euro.beta,
+                d_cutoff_hz: m.one_euro.d_cutoff_hz,
+            },
+            stop_assist: m.stop_assist.enabled.then_some(StopAssist {
+                fall_tau_s: m.stop_assist.fall_tau_s,
+                zero_after_s: m.stop_assist.zero_after_s,
+            }),
+            backward_turn_max_radps: m.backward_turning.then_some(m.backward_turn_max_radps),
+            drive_profiles,
+            drive_profile_hold_s: m.drive_profile_hold_s,
+            offset_tracking: o.enabled.then_some(OffsetTracking {
+                quiet_s: o.quiet_s,
+                max_sd_us: o.max_sd_us,
+                gain: o.gain,
+                max_shift_fraction: o.max_shift_fraction,
+                max_shift_us: o.max_shift_us,
+            }),
             safety: SafetyLimits {
                 arm_time_s: s.arm_time_s,
                 fsr_timeout_s: s.fsr_timeout_s,

@@ -6,16 +6,22 @@
 //! staleness is visible) and the button, e-stop and reset levels; time is the caller's
 //! timestamp (any origin). The output carries the command and every internal for logging and
 //! display.
+//!
+//! Beyond the paper, each behind a configuration switch that is off by default: the One Euro
+//! filter on `θ_b` and `δ` (stage 3), the stop assist (stage 3), drive profiles selected by a
+//! button hold at rest (stage 4), backward turning (in the mapping) and drift-free FSR offsets
+//! (stage 6, after supervision, so it sees the state the supervisor decided). What they do is
+//! reported in [`Output::notice`].
 
 use crate::bend::Quat;
-use crate::calibration::{Cue, DirectionCalibration, NeutralCalibration, Rejection};
-use crate::config::{ConfigError, Device};
+use crate::calibration::{ANNOUNCE_S, Cue, DirectionCalibration, NeutralCalibration, Rejection};
+use crate::config::{ConfigError, Device, DriveProfile, MAX_PROFILE_NAME};
 use crate::cop::{Contact, centre_of_pressure};
 use crate::fsr::{Reading, offset_corrected};
 use crate::gesture::{Gesture, GestureDetector};
 use crate::mapping::{MapOutput, Mapping};
 use crate::profile::{CalibrationSection, ProfileFile};
-use crate::smoothing::Smoother;
+use crate::smoothing::{OneEuro, Smoother, SmoothingMode};
 use crate::supervisor::{Conditions, Decision, Rule, State, Supervisor};
 use crate::timing::{StepClock, Tick};
 use crate::{Channels, MAX_FSRS, deg_from_rad};
@@ -23,6 +29,10 @@ use crate::{Channels, MAX_FSRS, deg_from_rad};
 /// The bending rate (SAF-3) is measured over at least this much time (s): two bar samples at
 /// 100 Hz.
 pub const RATE_WINDOW_S: f64 = 0.02;
+
+/// Offset tracking changes smaller than this (µS) on every channel are not made (and not
+/// reported): the offsets have already caught up.
+pub const MIN_ADJUSTMENT_US: f64 = 1e-3;
 
 /// Quaternions whose norm is off by more than this fraction are implausible (SAF-5).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 0.1;
@@ -74,6 +84,77 @@ pub enum CalibrationEvent {
     Rejected(CalibrationKind, Rejection),
 }
 
+/// Something beyond calibration that happened this step, for the log and the display.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Notice {
+    /// A hold at rest selected this drive profile.
+    DriveProfile {
+        /// Its index (0-based, in configuration order).
+        index: u8,
+        /// Its name.
+        name: heapless::String<MAX_PROFILE_NAME>,
+    },
+    /// A hold asked for the next drive profile while the device was not at rest: refused,
+    /// the profile in force stays.
+    DriveProfileRefused {
+        /// The state the device was in.
+        state: State,
+    },
+    /// Offset tracking moved the FSR offsets toward the resting reading.
+    OffsetsAdjusted {
+        /// The channel (0-based) that moved most.
+        channel: u8,
+        /// How far it moved in this adjustment (µS).
+        change_us: f64,
+        /// Its offset's distance from the calibrated value after the adjustment (µS).
+        shift_us: f64,
+    },
+    /// A steady resting reading lies beyond the tracking bound: the offsets were left alone,
+    /// and a new neutral calibration is needed (if the rider rests in their neutral posture).
+    NeedsNeutral {
+        /// The channel (0-based) furthest beyond its bound.
+        channel: u8,
+        /// Its resting reading minus its calibrated offset (µS).
+        off_by_us: f64,
+        /// Its bound (µS).
+        bound_us: f64,
+    },
+}
+
+impl core::fmt::Display for Notice {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Notice::DriveProfile { index, name } => {
+                write!(f, "drive profile {} ({name}) selected", index + 1)
+            }
+            Notice::DriveProfileRefused { state } => write!(
+                f,
+                "drive profile not changed: the device is {} (change it at rest)",
+                state.name()
+            ),
+            Notice::OffsetsAdjusted {
+                channel,
+                change_us,
+                shift_us,
+            } => write!(
+                f,
+                "FSR offsets followed drift: FSR {} by {change_us:+.3} uS ({shift_us:+.3} uS from its calibrated offset)",
+                channel + 1
+            ),
+            Notice::NeedsNeutral {
+                channel,
+                off_by_us,
+                bound_us,
+            } => write!(
+                f,
+                "FSR {} rests {off_by_us:+.3} uS from its calibrated offset, beyond the {bound_us:.3} uS tracking bound: \
+                 offsets left alone; calibrate neutral again (long press)",
+                channel + 1
+            ),
+        }
+    }
+}
+
 /// One step's output: the command and every internal.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Output {
@@ -113,6 +194,10 @@ pub struct Output {
     pub cue: Cue,
     /// A calibration event this step.
     pub event: Option<CalibrationEvent>,
+    /// A drive-profile or offset-tracking event this step.
+    pub notice: Option<Notice>,
+    /// The drive profile in force (0-based index), `None` when none are configured.
+    pub drive_profile: Option<u8>,
 }
 
 /// The controller for one device and rider.
@@ -139,6 +224,33 @@ pub struct Controller {
     theta_prev: Option<(f64, f64)>,
     theta_rate: f64,
     reset_prev: bool,
+    euro_theta: OneEuro,
+    euro_delta: OneEuro,
+    dead_zone_since: Option<f64>,
+    drive_profile: usize,
+    announce_until: f64,
+    offset_shift: [f64; MAX_FSRS],
+    quiet: Quiet,
+    asked_neutral: bool,
+}
+
+/// Offset tracking's record of the current resting stretch: when it began and each channel's
+/// running mean and sum of squared deviations (Welford).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Quiet {
+    since: Option<f64>,
+    n: u32,
+    mean: [f64; MAX_FSRS],
+    m2: [f64; MAX_FSRS],
+}
+
+impl Quiet {
+    const NONE: Quiet = Quiet {
+        since: None,
+        n: 0,
+        mean: [0.0; MAX_FSRS],
+        m2: [0.0; MAX_FSRS],
+    };
 }
 
 impl core::fmt::Debug for Controller {
@@ -200,6 +312,8 @@ struct Calib {
     event: Option<CalibrationEvent>,
     /// The cue to show.
     cue: Cue,
+    /// A drive-profile event.
+    notice: Option<Notice>,
 }
 
 fn plausible_quat(q: Quat) -> bool {
@@ -211,22 +325,36 @@ impl Controller {
     /// calibrations in the stream produce a complete one.
     pub fn new(device: Device, profile: Option<&ProfileFile>) -> Result<Self, ConfigError> {
         let n = device.fsr_count();
+        let mut supervisor = Supervisor::new(
+            device.safety,
+            device.v_max,
+            device.w_max,
+            device.rate_hz,
+            device.safety.max_consecutive_overruns,
+        );
+        let mut smoother = Smoother::new(device.smoothing, device.smoothing_tau_s);
+        if let Some(a) = device.stop_assist {
+            smoother = smoother.with_fall_tau(a.fall_tau_s);
+        }
+        let gestures = match device.drive_profiles.first() {
+            None => GestureDetector::new(),
+            Some(p) => {
+                supervisor.set_drive_limits(p.v_max, p.w_max, p.max_accel_mps2);
+                GestureDetector::with_hold(device.drive_profile_hold_s)
+            }
+        };
         let mut c = Controller {
-            supervisor: Supervisor::new(
-                device.safety,
-                device.v_max,
-                device.w_max,
-                device.rate_hz,
-                device.safety.max_consecutive_overruns,
-            ),
-            smoother: Smoother::new(device.smoothing, device.smoothing_tau_s),
+            supervisor,
+            smoother,
             clock: StepClock::new(device.safety.max_dt_s),
             direction: DirectionCalibration::start(0.0, n),
+            euro_theta: OneEuro::new(device.one_euro),
+            euro_delta: OneEuro::new(device.one_euro),
             device,
             offsets: None,
             directions: None,
             mapping: None,
-            gestures: GestureDetector::new(),
+            gestures,
             neutral: None,
             direction_active: false,
             g_us: [0.0; MAX_FSRS],
@@ -239,6 +367,12 @@ impl Controller {
             theta_prev: None,
             theta_rate: 0.0,
             reset_prev: false,
+            dead_zone_since: None,
+            drive_profile: 0,
+            announce_until: f64::NEG_INFINITY,
+            offset_shift: [0.0; MAX_FSRS],
+            quiet: Quiet::NONE,
+            asked_neutral: false,
         };
         if let Some(p) = profile {
             let mapping = Mapping::new(c.device.clone(), p.validate(&c.device)?);
@@ -269,6 +403,36 @@ impl Controller {
         self.neutral.is_some() || self.direction_active
     }
 
+    /// The drive profile in force, `None` when none are configured.
+    pub fn drive_profile(&self) -> Option<&DriveProfile> {
+        self.device.drive_profiles.get(self.drive_profile)
+    }
+
+    /// The calibrated FSR offsets `G0_i` (µS), as the neutral calibration or the profile gave
+    /// them.
+    pub fn calibrated_fsr_offsets(&self) -> Option<&Channels> {
+        self.offsets.as_ref().map(|(o, _)| o)
+    }
+
+    /// The FSR offsets in force (µS): the calibrated ones plus what offset tracking added.
+    pub fn fsr_offsets(&self) -> Option<Channels> {
+        let (o, _) = self.offsets.as_ref()?;
+        Some(
+            o.iter()
+                .zip(&self.offset_shift)
+                .map(|(g0, s)| g0 + s)
+                .collect(),
+        )
+    }
+
+    /// The top speeds `(v_m, w_m)` of the mapping: the drive profile's, or the device's.
+    fn speeds(&self) -> (f64, f64) {
+        match self.drive_profile() {
+            Some(p) => (p.v_max, p.w_max),
+            None => (self.device.v_max, self.device.w_max),
+        }
+    }
+
     /// Rebuilds the mapping from the parts in force; `Err` leaves everything unchanged.
     fn install(
         &mut self,
@@ -292,7 +456,9 @@ impl Controller {
     fn start_calibration(&mut self, g: Gesture, now: f64) -> CalibrationEvent {
         let n = self.device.fsr_count();
         match g {
-            Gesture::Long => {
+            // A hold never reaches here (it selects a drive profile); were it to, it would be
+            // a neutral calibration, the paper's meaning of a long press.
+            Gesture::Long | Gesture::Hold => {
                 self.neutral = Some(NeutralCalibration::start(now, n));
                 CalibrationEvent::Started(CalibrationKind::Neutral)
             }
@@ -310,21 +476,56 @@ impl Controller {
         }
     }
 
+    /// A hold selects the next drive profile, only at rest (`disarmed` or `armed`, command
+    /// zero, not calibrating); otherwise it is refused. At rest the command is zero, and the
+    /// supervisor takes it up from there within the new profile's limits.
+    fn select_next_profile(&mut self, now: f64) -> Option<Notice> {
+        let count = self.device.drive_profiles.len();
+        if count == 0 {
+            return None;
+        }
+        let state = self.supervisor.state();
+        let at_rest = matches!(state, State::Disarmed | State::Armed)
+            && !self.calibrating()
+            && self.supervisor.command() == (0.0, 0.0);
+        if !at_rest {
+            let state = if self.calibrating() {
+                State::Calibrating
+            } else {
+                state
+            };
+            return Some(Notice::DriveProfileRefused { state });
+        }
+        self.drive_profile = (self.drive_profile + 1) % count;
+        let p = self.device.drive_profiles.get(self.drive_profile)?;
+        self.supervisor
+            .set_drive_limits(p.v_max, p.w_max, p.max_accel_mps2);
+        self.announce_until = now + ANNOUNCE_S;
+        Some(Notice::DriveProfile {
+            index: self.drive_profile as u8,
+            name: p.name.clone(),
+        })
+    }
+
     /// Runs one control step at the caller's time `t` (seconds).
     ///
     /// The stages run in this order, each in its own method: take in the samples
     /// ([`Self::take_in`]), the bending angle and rate ([`Self::bending`]), the mapping and
     /// smoothing ([`Self::map_and_smooth`]), gestures and calibration
     /// ([`Self::gestures_and_calibration`]), and supervision ([`Self::supervise`]), which has the
-    /// last word on the command.
+    /// last word on the command; then offset tracking ([`Self::track_offsets`]), which only
+    /// acts at rest and changes what the next step sees.
     pub fn step(&mut self, inp: &Inputs<'_>, t: f64) -> Output {
         let tick = self.clock.tick(t);
         let intake = self.take_in(inp, tick.now);
         let bending = self.bending(intake.fresh_bar, tick.now);
-        let mapped = self.map_and_smooth(bending.theta_b, tick.dt);
+        let mapped = self.map_and_smooth(bending.theta_b, tick.dt, tick.now);
         let calib = self.gestures_and_calibration(inp.button, tick.now, &intake, &bending, &mapped);
-        let (d, calib) = self.supervise(inp, tick, &intake, &bending, &mapped, calib);
-        self.output(&d, &bending, &mapped, calib)
+        let (d, mut calib) = self.supervise(inp, tick, &intake, &bending, &mapped, calib);
+        if let Some(n) = self.track_offsets(&d, &intake, &mapped, tick.now) {
+            calib.notice = Some(n);
+        }
+        self.output(&d, &bending, &mapped, calib, tick.now)
     }
 
     /// Stage 1: takes in this step's FSR and IMU samples, checks them (SAF-5) and their age
@@ -435,18 +636,46 @@ impl Controller {
 
     /// Stage 3: offset-corrected conductances, the mapping (with a complete profile and a
     /// bending angle) and the smoothing of its command.
-    fn map_and_smooth(&mut self, theta_b: Option<f64>, dt: Option<f64>) -> Mapped {
+    ///
+    /// With `smoothing = "one_euro"` the mapping's inputs `θ_b` and `δ` are filtered and the
+    /// command is not; with the stop assist, the command is exactly zero once `θ_b` has stayed
+    /// in the dead zone for `zero_after_s`. Safety (dead zone, over-bend) reads the unfiltered
+    /// `θ_b`.
+    fn map_and_smooth(&mut self, theta_b: Option<f64>, dt: Option<f64>, now: f64) -> Mapped {
         let n = self.device.fsr_count();
         let mut lambda = [0.0f64; MAX_FSRS];
         for i in 0..n {
-            let off = self.offsets.as_ref().map_or(0.0, |(o, _)| o[i]);
+            let off = self.offsets.as_ref().map_or(0.0, |(o, _)| o[i]) + self.offset_shift[i];
             lambda[i] = offset_corrected(self.g_us[i], off);
         }
         let t_in = &self.device.thresholds;
         let in_dead_zone = theta_b.is_some_and(|th| th >= t_in.bt && th <= t_in.ft);
+        let one_euro = self.device.smoothing == SmoothingMode::OneEuro;
+        let speeds = self.speeds();
+        if theta_b.is_none() {
+            self.euro_theta.reset();
+        }
         let (map, contact) = match (&self.mapping, theta_b) {
+            (Some(m), Some(th)) if one_euro => {
+                let c = m.contact(&lambda[..n]);
+                let dt = dt.unwrap_or(f64::NAN);
+                // θ_b in units of θ_FM_d, δ in sensor-location units: one beta serves both.
+                let scale = self.device.theta_fm_default;
+                let th = self.euro_theta.step(th / scale, dt) * scale;
+                let c = match c {
+                    Contact::At { delta } => Contact::At {
+                        delta: self.euro_delta.step(delta, dt),
+                    },
+                    Contact::None => {
+                        self.euro_delta.reset();
+                        Contact::None
+                    }
+                };
+                let o = m.command(th, c, speeds);
+                (Some(o), o.contact)
+            }
             (Some(m), Some(th)) => {
-                let o = m.map(th, &lambda[..n]);
+                let o = m.command(th, m.contact(&lambda[..n]), speeds);
                 (Some(o), o.contact)
             }
             _ => {
@@ -462,7 +691,18 @@ impl Controller {
         };
         let over_bend = theta_b.is_some_and(|th| th >= t_in.fst || th <= t_in.bst);
         let raw = map.map_or((0.0, 0.0), |o| (o.v, o.w));
-        let smooth = self.smoother.step(raw.0, raw.1, dt.unwrap_or(f64::NAN));
+        let mut smooth = self.smoother.step(raw.0, raw.1, dt.unwrap_or(f64::NAN));
+        if let Some(assist) = self.device.stop_assist {
+            if in_dead_zone {
+                let since = *self.dead_zone_since.get_or_insert(now);
+                if now - since >= assist.zero_after_s {
+                    self.smoother.reset_to(0.0, 0.0);
+                    smooth = (0.0, 0.0);
+                }
+            } else {
+                self.dead_zone_since = None;
+            }
+        }
         Mapped {
             lambda,
             map,
@@ -485,8 +725,11 @@ impl Controller {
     ) -> Calib {
         let n = self.device.fsr_count();
         let mut event = None;
+        let mut notice = None;
         let gesture = self.gestures.update(button, now);
-        if let Some(g) = gesture
+        if gesture == Some(Gesture::Hold) {
+            notice = self.select_next_profile(now);
+        } else if let Some(g) = gesture
             && !self.calibrating()
             && matches!(self.supervisor.state(), State::Disarmed | State::Armed)
         {
@@ -507,6 +750,11 @@ impl Controller {
                         let offsets = Some((r.fsr_offsets_us, deg_from_rad(r.theta_b_offset)));
                         self.install(offsets, self.directions.clone())
                     });
+                    if outcome.is_ok() {
+                        // New calibrated offsets: tracking starts again from them.
+                        self.offset_shift = [0.0; MAX_FSRS];
+                        self.asked_neutral = false;
+                    }
                     event = Some(match outcome {
                         Ok(()) => CalibrationEvent::Accepted(kind),
                         Err(e) => CalibrationEvent::Rejected(kind, e),
@@ -537,7 +785,7 @@ impl Controller {
                 }
             }
         }
-        Calib { event, cue }
+        Calib { event, cue, notice }
     }
 
     /// Stage 5: the supervisor decides the command (it has the last word); a fault or e-stop
@@ -590,12 +838,120 @@ impl Controller {
         // The filter never holds a speed the rider is not allowed to drive.
         if !matches!(d.state, State::Driving | State::Armed) {
             self.smoother.reset_to(d.v, d.w);
+            self.euro_theta.reset();
+            self.euro_delta.reset();
         }
         (d, calib)
     }
 
+    /// Stage 6: offset tracking. Only while the supervisor has decided `armed` (at rest, the
+    /// command zero), `θ_b` is in the dead zone and no calibration runs: the FSR samples of
+    /// such a stretch are collected, and once it has lasted `quiet_s` with every channel
+    /// steady (standard deviation at most `max_sd_us`), the offsets move `gain` of the way to
+    /// the stretch's mean, clamped to their bounds around the calibrated values (and never
+    /// below zero). A channel whose mean lies beyond its bound stops the adjustment and asks
+    /// for a neutral calibration (once, until one is made). Any other step ends the stretch.
+    fn track_offsets(
+        &mut self,
+        d: &Decision,
+        intake: &Intake,
+        mapped: &Mapped,
+        now: f64,
+    ) -> Option<Notice> {
+        let cfg = self.device.offset_tracking?;
+        let resting = d.state == State::Armed
+            && (d.v, d.w) == (0.0, 0.0)
+            && mapped.in_dead_zone
+            && !self.calibrating();
+        let Some((cal, _)) = self.offsets.as_ref().filter(|_| resting) else {
+            self.quiet = Quiet::NONE;
+            return None;
+        };
+        let n = self.device.fsr_count();
+        let q = &mut self.quiet;
+        let since = *q.since.get_or_insert(now);
+        if intake.fresh_g {
+            q.n = q.n.saturating_add(1);
+            let k = f64::from(q.n);
+            for i in 0..n {
+                let x = self.g_us[i];
+                let dm = x - q.mean[i];
+                q.mean[i] += dm / k;
+                q.m2[i] += dm * (x - q.mean[i]);
+            }
+        }
+        if now - since < cfg.quiet_s || q.n < 2 {
+            return None;
+        }
+        let stretch = *q;
+        self.quiet = Quiet {
+            since: Some(now),
+            ..Quiet::NONE
+        };
+        let var_max = cfg.max_sd_us * cfg.max_sd_us;
+        let steady = (0..n).all(|i| stretch.m2[i] / f64::from(stretch.n - 1) <= var_max);
+        if !steady {
+            return None;
+        }
+        // Any channel beyond its bound: leave the offsets, ask for a neutral calibration.
+        let mut worst: Option<(usize, f64, f64, f64)> = None;
+        for i in 0..n {
+            let off_by = stretch.mean[i] - cal[i];
+            let bound = cfg.bound_us(cal[i]);
+            let excess = libm::fabs(off_by) - bound;
+            if excess > 0.0 && worst.is_none_or(|w| excess > w.3) {
+                worst = Some((i, off_by, bound, excess));
+            }
+        }
+        if let Some((i, off_by_us, bound_us, _)) = worst {
+            if self.asked_neutral {
+                return None;
+            }
+            self.asked_neutral = true;
+            return Some(Notice::NeedsNeutral {
+                channel: i as u8,
+                off_by_us,
+                bound_us,
+            });
+        }
+        let mut next = self.offset_shift;
+        let mut most: Option<(usize, f64)> = None;
+        for i in 0..n {
+            let bound = cfg.bound_us(cal[i]);
+            // Never below a zero offset either (that would read pressure nobody applies).
+            let low = -(bound.min(cal[i].max(0.0)));
+            let old = self.offset_shift[i];
+            let new = (old + cfg.gain * (stretch.mean[i] - cal[i] - old))
+                .min(bound)
+                .max(low);
+            if !new.is_finite() {
+                continue;
+            }
+            next[i] = new;
+            let change = new - old;
+            if most.is_none_or(|m| libm::fabs(change) > libm::fabs(m.1)) {
+                most = Some((i, change));
+            }
+        }
+        // Changes too small to matter are not made, so every change is reported.
+        let (i, change_us) = most.filter(|m| libm::fabs(m.1) >= MIN_ADJUSTMENT_US)?;
+        self.offset_shift = next;
+        Some(Notice::OffsetsAdjusted {
+            channel: i as u8,
+            change_us,
+            shift_us: next[i],
+        })
+    }
+
     /// The step's output: the supervisor's command and every internal.
-    fn output(&self, d: &Decision, bending: &Bending, mapped: &Mapped, calib: Calib) -> Output {
+    fn output(
+        &self,
+        d: &Decision,
+        bending: &Bending,
+        mapped: &Mapped,
+        calib: Calib,
+        now: f64,
+    ) -> Output {
         let m = mapped.map.unwrap_or(MapOutput {
             delta: None,
             p: 0.0,
@@ -625,8 +981,14 @@ impl Controller {
             over_bend: mapped.over_bend,
             state: d.state,
             rule: d.rule,
-            cue: calib.cue,
+            cue: Cue {
+                drive_profile: (now < self.announce_until).then_some(self.drive_profile as u8 + 1),
+                ..calib.cue
+            },
             event: calib.event,
+            notice: calib.notice,
+            drive_profile: (!self.device.drive_profiles.is_empty())
+                .then_some(self.drive_profile as u8),
         }
     }
 }

@@ -62,13 +62,29 @@ impl Mapping {
     /// command is zero.
     pub fn map(&self, theta_b: f64, lambda_us: &[f64]) -> MapOutput {
         let d = &self.device;
-        let t = &d.thresholds;
-        let contact = centre_of_pressure(
+        self.command(theta_b, self.contact(lambda_us), (d.v_max, d.w_max))
+    }
+
+    /// The centre of pressure of offset-corrected conductances `lambda_us` (SPEC §1 step 3).
+    pub fn contact(&self, lambda_us: &[f64]) -> Contact {
+        centre_of_pressure(
             lambda_us,
             &self.profile.alpha,
-            &d.locations,
-            d.contact_threshold_us,
-        );
+            &self.device.locations,
+            self.device.contact_threshold_us,
+        )
+    }
+
+    /// The command for a bending angle and a contact (steps 5–8) with the top speeds
+    /// `(v_m, w_m)` in force (the device's, or a drive profile's below them).
+    ///
+    /// Backward the angular command is zero, unless backward turning is configured: then it is
+    /// `min(backward_turn_max, w_m)·P·W_w(δ)`, the sign as forward (leaning left turns
+    /// counter-clockwise, like the joystick pulled back and left).
+    pub fn command(&self, theta_b: f64, contact: Contact, speeds: (f64, f64)) -> MapOutput {
+        let d = &self.device;
+        let t = &d.thresholds;
+        let (v_m, w_m) = speeds;
         let delta = contact.delta();
         let theta_fm = match delta {
             Some(x) => self.profile.posture_max.theta_fm(x, t.ft, t.fst),
@@ -103,10 +119,15 @@ impl Mapping {
             out.posture = Some(wt.posture);
         } else {
             out.w_v = d.backward_weight;
-            out.w_w = 0.0;
+            out.w_w = match d.backward_turn_max_radps {
+                Some(wb) if w_m > 0.0 => {
+                    weights(delta, &self.profile.beta).w_w * (wb.min(w_m) / w_m)
+                }
+                _ => 0.0,
+            };
         }
-        out.v = (d.v_max * out.p * out.w_v).clamp(-d.v_max, d.v_max);
-        out.w = (d.w_max * out.p * out.w_w).clamp(-d.w_max, d.w_max);
+        out.v = (v_m * out.p * out.w_v).clamp(-v_m, v_m);
+        out.w = (w_m * out.p * out.w_w).clamp(-w_m, w_m);
         if !(out.v.is_finite() && out.w.is_finite()) {
             out.v = 0.0;
             out.w = 0.0;
@@ -161,6 +182,43 @@ mod tests {
         assert!((o.v + 0.8).abs() < 1e-12);
         assert_eq!(o.w, 0.0);
         assert_eq!(o.posture, None);
+    }
+
+    fn backward_turning(max: f64) -> Mapping {
+        let mut c = DeviceConfig::default();
+        c.mapping.backward_turning = true;
+        c.mapping.backward_turn_max_radps = max;
+        let d = c.validate().unwrap();
+        let p = ProfileFile::neutral(5).validate(&d).unwrap();
+        Mapping::new(d, p)
+    }
+
+    #[test]
+    fn backward_turning_is_small_limited_and_turns_like_the_joystick() {
+        let m = backward_turning(0.3);
+        // Full backward bend in the SCC posture: the whole (small) limit, counter-clockwise.
+        let o = m.map(r(-15.0), &at(4));
+        assert!((o.v + 0.8).abs() < 1e-12, "{o:?}");
+        assert!((o.w - 0.3).abs() < 1e-12, "{o:?}");
+        // SC: clockwise; the forward posture: no turn.
+        assert!((m.map(r(-15.0), &at(0)).w + 0.3).abs() < 1e-12);
+        assert_eq!(m.map(r(-15.0), &at(2)).w, 0.0);
+        // Half way into the backward range it scales with P like the speed.
+        let o = m.map(r(-7.0), &at(4));
+        assert!(o.p > 0.0 && o.p < 1.0);
+        assert!((o.w - 0.3 * o.p).abs() < 1e-12, "{o:?}");
+        // Never above the limit, whatever the lean; the dead zone is still.
+        for th in [-3.5, -5.0, -10.0, -12.0, -19.9] {
+            for i in 0..5 {
+                let o = m.map(r(th), &at(i));
+                assert!(o.w.abs() <= 0.3 + 1e-12, "{th} {i}: {o:?}");
+            }
+        }
+        assert_eq!(m.map(r(-2.0), &at(4)).w, 0.0);
+        // A drive profile below the limit caps it too.
+        let o = m.command(r(-15.0), m.contact(&at(4)), (0.5, 0.2));
+        assert!((o.w - 0.2).abs() < 1e-12, "{o:?}");
+        assert!((o.v + 0.4).abs() < 1e-12, "{o:?}");
     }
 
     #[test]

@@ -4,6 +4,14 @@
 //! `v'_n = v'_(n−1) + a(v_n − v'_(n−1))`, `a = 1 − exp(−dt/τ)` ([`SmoothingMode::Ema`]); the
 //! literal two-tap reading `v'_n = 0.1 v_n + 0.9 v_(n−1)` is [`SmoothingMode::Fir`];
 //! [`SmoothingMode::None`] passes the command through. `v` and `w` are filtered alike.
+//!
+//! Beyond the paper:
+//! - [`SmoothingMode::OneEuro`] filters the *inputs* `θ_b` and `δ` with the One Euro filter of
+//!   Casiez, Roussel and Vogel (CHI 2012, [`OneEuro`]): a low-pass whose cutoff rises with the
+//!   signal's rate, so a steady posture is smoothed hard and a quick lean passes with little
+//!   delay. The command `(v, w)` is then passed through, so the supervisor still acts last on it.
+//! - The stop assist ([`Smoother::with_fall_tau`]) gives the EMA a shorter time constant when a
+//!   command's magnitude falls than when it rises.
 
 /// Which smoothing filter runs on the command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -17,6 +25,89 @@ pub enum SmoothingMode {
     Fir,
     /// No smoothing.
     None,
+    /// The One Euro filter on `θ_b` and `δ` (the inputs); the command is not smoothed.
+    #[cfg_attr(feature = "serde", serde(rename = "one_euro"))]
+    OneEuro,
+}
+
+/// The One Euro filter's parameters (see [`OneEuro`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OneEuroParams {
+    /// Cutoff at rest (Hz).
+    pub min_cutoff_hz: f64,
+    /// Cutoff increase per unit of the filtered rate (Hz per unit/s).
+    pub beta: f64,
+    /// Cutoff of the rate estimate (Hz).
+    pub d_cutoff_hz: f64,
+}
+
+/// Smoothing factor of a first-order low-pass with cutoff `cutoff_hz` over a step `dt_s`:
+/// `1 / (1 + τ/dt)` with `τ = 1/(2π f_c)` (Casiez et al., eq. 2).
+pub fn low_pass_alpha(cutoff_hz: f64, dt_s: f64) -> f64 {
+    let tau = 1.0 / (2.0 * core::f64::consts::PI * cutoff_hz);
+    1.0 / (1.0 + tau / dt_s)
+}
+
+/// The One Euro filter of one signal (Casiez, Roussel, Vogel, "1€ Filter: A Simple Speed-based
+/// Low-pass Filter for Noisy Input in Interactive Systems", CHI 2012).
+///
+/// Each step: the rate `ẋ = (x − x̂_prev)/dt` is low-passed at `d_cutoff_hz` into `ê`; the cutoff
+/// is `f_c = min_cutoff_hz + beta·|ê|`; `x̂ = x̂_prev + α(f_c)(x − x̂_prev)`. The first sample
+/// after [`OneEuro::reset`] passes through unfiltered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OneEuro {
+    params: OneEuroParams,
+    x_hat: Option<f64>,
+    dx_hat: f64,
+    cutoff_hz: f64,
+}
+
+impl OneEuro {
+    /// A filter with no history.
+    pub fn new(params: OneEuroParams) -> Self {
+        OneEuro {
+            params,
+            x_hat: None,
+            dx_hat: 0.0,
+            cutoff_hz: params.min_cutoff_hz,
+        }
+    }
+
+    /// Forgets the history: the next sample passes through.
+    pub fn reset(&mut self) {
+        self.x_hat = None;
+        self.dx_hat = 0.0;
+        self.cutoff_hz = self.params.min_cutoff_hz;
+    }
+
+    /// The cutoff used by the last step (Hz).
+    pub fn cutoff_hz(&self) -> f64 {
+        self.cutoff_hz
+    }
+
+    /// Filters `x` taken `dt_s` after the previous sample. A non-finite `x` resets the filter
+    /// and passes through (the mapping then refuses it); a non-positive or non-finite `dt`
+    /// holds the previous output.
+    pub fn step(&mut self, x: f64, dt_s: f64) -> f64 {
+        if !x.is_finite() {
+            self.reset();
+            return x;
+        }
+        let Some(prev) = self.x_hat else {
+            self.x_hat = Some(x);
+            return x;
+        };
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return prev;
+        }
+        let p = &self.params;
+        let dx = (x - prev) / dt_s;
+        self.dx_hat += low_pass_alpha(p.d_cutoff_hz, dt_s) * (dx - self.dx_hat);
+        self.cutoff_hz = p.min_cutoff_hz + p.beta * libm::fabs(self.dx_hat);
+        let out = prev + low_pass_alpha(self.cutoff_hz, dt_s) * (x - prev);
+        self.x_hat = Some(out);
+        out
+    }
 }
 
 /// Below this distance (m/s or rad/s) the EMA output snaps to its input.
@@ -30,6 +121,7 @@ pub const FIR_NEW_WEIGHT: f64 = 0.1;
 pub struct Smoother {
     mode: SmoothingMode,
     tau_s: f64,
+    fall_tau_s: Option<f64>,
     out: [f64; 2],
     prev_in: [f64; 2],
 }
@@ -40,9 +132,18 @@ impl Smoother {
         Smoother {
             mode,
             tau_s,
+            fall_tau_s: None,
             out: [0.0; 2],
             prev_in: [0.0; 2],
         }
+    }
+
+    /// The stop assist: with [`SmoothingMode::Ema`], a component whose magnitude falls (or
+    /// whose sign changes) follows with `fall_tau_s` instead of `τ`. Other modes are unchanged
+    /// (`none` and `one_euro` pass the command through, `fir` is the literal two-tap).
+    pub fn with_fall_tau(mut self, fall_tau_s: f64) -> Self {
+        self.fall_tau_s = Some(fall_tau_s);
+        self
     }
 
     /// Filters one command `(v, w)` taken `dt_s` after the previous one.
@@ -55,7 +156,7 @@ impl Smoother {
             return (self.out[0], self.out[1]);
         }
         match self.mode {
-            SmoothingMode::None => self.out = input,
+            SmoothingMode::None | SmoothingMode::OneEuro => self.out = input,
             SmoothingMode::Fir => {
                 for k in 0..2 {
                     self.out[k] =
@@ -65,6 +166,12 @@ impl Smoother {
             SmoothingMode::Ema => {
                 let a = 1.0 - libm::exp(-dt_s / self.tau_s);
                 for k in 0..2 {
+                    let falling = input[k] * self.out[k] < 0.0
+                        || libm::fabs(input[k]) < libm::fabs(self.out[k]);
+                    let a = match self.fall_tau_s {
+                        Some(fall) if falling => 1.0 - libm::exp(-dt_s / fall),
+                        _ => a,
+                    };
                     self.out[k] += a * (input[k] - self.out[k]);
                     // An EMA only approaches its input; snap the last micro-step so a stop
                     // ends at exactly zero and the device can be seen to be at rest.
@@ -149,6 +256,133 @@ mod tests {
     fn none_passes_through() {
         let mut s = Smoother::new(SmoothingMode::None, 0.0949);
         assert_eq!(s.step(0.7, -0.3, 0.01), (0.7, -0.3));
+    }
+
+    /// Steps of `dt` until the output first reaches 63 % of the way from `from` to `to`.
+    fn steps_to_63(s: &mut Smoother, from: f64, to: f64) -> usize {
+        s.reset_to(from, 0.0);
+        for n in 1..10_000 {
+            let v = s.step(to, 0.0, 0.01).0;
+            if (v - from).abs() >= 0.63 * (to - from).abs() {
+                return n;
+            }
+        }
+        usize::MAX
+    }
+
+    #[test]
+    fn stop_assist_falls_faster_than_it_rises() {
+        let mut s = Smoother::new(SmoothingMode::Ema, 0.0949).with_fall_tau(0.03);
+        let rise = steps_to_63(&mut s, 0.0, 1.0);
+        let fall = steps_to_63(&mut s, 1.0, 0.0);
+        // τ = 0.0949 s rises in about 10 steps of 10 ms; τ = 0.03 s falls in about 3.
+        assert!((9..=11).contains(&rise), "{rise}");
+        assert!((3..=4).contains(&fall), "{fall}");
+        // A reversal counts as a fall (toward zero first), negative commands alike.
+        let rev = steps_to_63(&mut s, 1.0, -1.0);
+        assert!(rev < rise, "{rev} vs {rise}");
+        let neg_fall = steps_to_63(&mut s, -1.0, 0.0);
+        assert_eq!(neg_fall, fall);
+        // Without the stop assist both edges take the same time.
+        let mut plain = Smoother::new(SmoothingMode::Ema, 0.0949);
+        assert_eq!(
+            steps_to_63(&mut plain, 1.0, 0.0),
+            steps_to_63(&mut plain, 0.0, 1.0)
+        );
+    }
+
+    #[test]
+    fn one_euro_mode_passes_the_command_through() {
+        let mut s = Smoother::new(SmoothingMode::OneEuro, 0.0949);
+        assert_eq!(s.step(0.7, -0.3, 0.01), (0.7, -0.3));
+    }
+
+    fn euro(min_cutoff_hz: f64, beta: f64) -> OneEuro {
+        OneEuro::new(OneEuroParams {
+            min_cutoff_hz,
+            beta,
+            d_cutoff_hz: 1.0,
+        })
+    }
+
+    #[test]
+    fn one_euro_step_response_is_a_low_pass_at_min_cutoff_without_beta() {
+        // beta = 0: a plain first-order low-pass at min_cutoff; a unit step reaches
+        // 1 − (1 − α)^n after n steps, α = 1/(1 + 1/(2π f dt)).
+        let mut f = euro(1.0, 0.0);
+        assert_eq!(f.step(0.0, 0.01), 0.0);
+        let a = 1.0 / (1.0 + 1.0 / (2.0 * core::f64::consts::PI * 0.01));
+        let mut y = 0.0;
+        for _ in 0..50 {
+            y = f.step(1.0, 0.01);
+        }
+        let expect = 1.0 - libm::pow(1.0 - a, 50.0);
+        assert!((y - expect).abs() < 1e-12, "{y} vs {expect}");
+        assert!(y > 0.9 * expect && y < 1.0);
+    }
+
+    #[test]
+    fn one_euro_step_response_with_beta_is_quicker_and_never_overshoots() {
+        let (mut adaptive, mut fixed) = (euro(1.0, 1.0), euro(1.0, 0.0));
+        adaptive.step(0.0, 0.01);
+        fixed.step(0.0, 0.01);
+        let (mut ya, mut prev) = (0.0, 0.0);
+        let mut yf = 0.0;
+        for _ in 0..20 {
+            ya = adaptive.step(1.0, 0.01);
+            yf = fixed.step(1.0, 0.01);
+            assert!(ya >= prev && ya <= 1.0, "{prev} -> {ya}");
+            prev = ya;
+        }
+        // After 0.2 s the fixed 1 Hz low-pass is at 1 − (1 − α)^20 ≈ 0.72; the adaptive one,
+        // whose cutoff rose with the step's rate, is well past it.
+        assert!(yf > 0.65 && yf < 0.75, "{yf}");
+        assert!(ya > yf + 0.1, "{ya} vs {yf}");
+    }
+
+    #[test]
+    fn one_euro_cutoff_rises_with_the_rate() {
+        // Ramps of increasing slope: the cutoff after a second of each grows with the slope.
+        let mut last = 0.0;
+        for slope in [0.0, 0.5, 1.0, 2.0, 4.0] {
+            let mut f = euro(1.0, 2.0);
+            for k in 0..100 {
+                f.step(slope * k as f64 * 0.01, 0.01);
+            }
+            let c = f.cutoff_hz();
+            assert!(c >= 1.0, "{c}");
+            if slope > 0.0 {
+                assert!(c > last + 0.5, "slope {slope}: cutoff {c} after {last}");
+            } else {
+                assert_eq!(c, 1.0);
+            }
+            last = c;
+        }
+    }
+
+    #[test]
+    fn one_euro_lags_a_quick_ramp_less_than_a_fixed_low_pass() {
+        // Same cutoff at rest: with beta the ramp is followed more closely.
+        let (mut adaptive, mut fixed) = (euro(1.0, 5.0), euro(1.0, 0.0));
+        let (mut ea, mut ef) = (0.0, 0.0);
+        for k in 0..50 {
+            let x = 3.0 * k as f64 * 0.01;
+            ea = x - adaptive.step(x, 0.01);
+            ef = x - fixed.step(x, 0.01);
+        }
+        assert!(ea > 0.0 && ea < 0.5 * ef, "{ea} vs {ef}");
+    }
+
+    #[test]
+    fn one_euro_bad_dt_holds_and_non_finite_resets() {
+        let mut f = euro(1.0, 1.0);
+        f.step(0.0, 0.01);
+        let y = f.step(1.0, 0.01);
+        assert_eq!(f.step(5.0, 0.0), y);
+        assert_eq!(f.step(5.0, f64::NAN), y);
+        assert!(f.step(f64::NAN, 0.01).is_nan());
+        // After a reset the next sample passes through.
+        assert_eq!(f.step(2.0, 0.01), 2.0);
     }
 
     #[test]

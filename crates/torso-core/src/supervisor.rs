@@ -223,6 +223,21 @@ impl Supervisor {
         }
     }
 
+    /// Sets the speed limits and the linear acceleration limit of a drive profile. The
+    /// configuration keeps them at or below the device's own; the deceleration and stop limits
+    /// never change. The command already sent is not changed: the next step brings it within
+    /// the new limits at the deceleration limit.
+    pub fn set_drive_limits(&mut self, v_max: f64, w_max: f64, max_accel_mps2: f64) {
+        self.v_max = v_max;
+        self.w_max = w_max;
+        self.limits.max_accel_mps2 = max_accel_mps2;
+    }
+
+    /// The speed limits `(v_max, w_max)` in force.
+    pub fn speed_limits(&self) -> (f64, f64) {
+        (self.v_max, self.w_max)
+    }
+
     /// The current state.
     pub fn state(&self) -> State {
         self.state

@@ -71,8 +71,13 @@ pub struct Rig {
 
 impl Rig {
     pub fn with_profile(profile: Option<&ProfileFile>) -> Self {
+        Self::with_device(device(), profile)
+    }
+
+    /// A rig for a device configured otherwise than by default.
+    pub fn with_device(device: Device, profile: Option<&ProfileFile>) -> Self {
         Rig {
-            c: Controller::new(device(), profile).unwrap(),
+            c: Controller::new(device, profile).unwrap(),
             theta_deg: 0.0,
             t: 1000.0,
             dt: 0.01,
