@@ -1336,4 +1336,128 @@ mod tests {
             assert_eq!(err(&c).key, key);
         }
     }
+
+    #[test]
+    fn options_beyond_the_paper_are_off_by_default() {
+        let d = DeviceConfig::default().validate().unwrap();
+        assert_eq!(d.smoothing, SmoothingMode::Ema);
+        assert_eq!(d.stop_assist, None);
+        assert_eq!(d.backward_turn_max_radps, None);
+        assert!(d.drive_profiles.is_empty());
+        assert_eq!(d.offset_tracking, None);
+    }
+
+    #[test]
+    fn new_keys_name_their_dotted_keys() {
+        type Case = (&'static str, fn(&mut DeviceConfig));
+        let cases: [Case; 13] = [
+            ("mapping.backward_turn_max_radps", |c| {
+                c.mapping.backward_turn_max_radps = 1.5
+            }),
+            ("mapping.drive_profile_hold_s", |c| {
+                c.mapping.drive_profile_hold_s = 0.8
+            }),
+            ("mapping.one_euro.min_cutoff_hz", |c| {
+                c.mapping.one_euro.min_cutoff_hz = 0.0
+            }),
+            ("mapping.one_euro.beta", |c| c.mapping.one_euro.beta = -1.0),
+            ("mapping.one_euro.d_cutoff_hz", |c| {
+                c.mapping.one_euro.d_cutoff_hz = f64::NAN
+            }),
+            ("mapping.stop_assist.fall_tau_s", |c| {
+                c.mapping.stop_assist.fall_tau_s = 0.2
+            }),
+            ("mapping.stop_assist.zero_after_s", |c| {
+                c.mapping.stop_assist.zero_after_s = -0.1
+            }),
+            ("fsr.offset_tracking.quiet_s", |c| {
+                c.fsr.offset_tracking.quiet_s = 0.0
+            }),
+            ("fsr.offset_tracking.max_sd_us", |c| {
+                c.fsr.offset_tracking.max_sd_us = f64::INFINITY
+            }),
+            ("fsr.offset_tracking.gain", |c| {
+                c.fsr.offset_tracking.gain = 1.5
+            }),
+            ("fsr.offset_tracking.max_shift_fraction", |c| {
+                c.fsr.offset_tracking.max_shift_fraction = 2.0
+            }),
+            ("fsr.offset_tracking.max_shift_us", |c| {
+                c.fsr.offset_tracking.max_shift_us = -1.0
+            }),
+            ("mapping.drive_profiles", |c| {
+                c.mapping
+                    .drive_profiles
+                    .push(DriveProfileSection {
+                        name: "fast".try_into().unwrap(),
+                        v_max_mps: 1.5,
+                        w_max_radps: 1.0,
+                        max_accel_mps2: 1.0,
+                    })
+                    .unwrap();
+            }),
+        ];
+        for (key, f) in cases {
+            let mut c = DeviceConfig::default();
+            f(&mut c);
+            assert_eq!(err(&c).key, key);
+        }
+    }
+
+    #[test]
+    fn drive_profiles_may_not_exceed_the_device_and_say_which_value() {
+        let profile = |name: &str, v, w, a| DriveProfileSection {
+            name: name.try_into().unwrap(),
+            v_max_mps: v,
+            w_max_radps: w,
+            max_accel_mps2: a,
+        };
+        let mut c = DeviceConfig::default();
+        c.mapping
+            .drive_profiles
+            .push(profile("indoor", 0.4, 0.5, 0.5))
+            .unwrap();
+        c.mapping
+            .drive_profiles
+            .push(profile("outdoor", 1.0, 1.0, 1.0))
+            .unwrap();
+        let d = c.validate().unwrap();
+        assert_eq!(d.drive_profiles.len(), 2);
+        assert_eq!(d.drive_profiles[0].v_max, 0.4);
+        let cases = [
+            (
+                profile("x", 0.5, 1.2, 0.5),
+                "drive_profiles[2].w_max_radps",
+                "found 1.2",
+            ),
+            (
+                profile("x", 0.5, 0.5, 1.5),
+                "drive_profiles[2].max_accel_mps2",
+                "found 1.5",
+            ),
+            (
+                profile("x", 0.0, 0.5, 0.5),
+                "drive_profiles[2].v_max_mps",
+                "found 0",
+            ),
+            (
+                profile("  ", 0.5, 0.5, 0.5),
+                "drive_profiles[2].name: expected a name",
+                "",
+            ),
+            (
+                profile("indoor", 0.5, 0.5, 0.5),
+                "drive_profiles[2].name",
+                "found 0",
+            ),
+        ];
+        for (p, what, found) in cases {
+            let mut c = c.clone();
+            c.mapping.drive_profiles.push(p).unwrap();
+            let e = err(&c);
+            assert_eq!(e.key, "mapping.drive_profiles");
+            let msg = e.to_string();
+            assert!(msg.contains(what) && msg.contains(found), "{msg}");
+        }
+    }
 }

@@ -517,7 +517,8 @@ fn an_unsteady_rest_is_not_followed() {
 }
 
 /// A stretch of a random session: the rider rests (in the dead zone or just outside it),
-/// drives, leans hard to one side, or gets off; the resting reading drifts by `drift` µS.
+/// drives, leans hard to one side, or gets off; the resting reading drifts by `drift` times
+/// each channel's tracking bound.
 #[derive(Debug, Clone)]
 struct Stretch {
     steps: usize,
@@ -536,7 +537,11 @@ fn stretch() -> impl Strategy<Value = Stretch> {
             2 => 5.0f64..35.0,
             1 => -15.0f64..-4.0,
         ],
-        prop::array::uniform5(-8.0f64..8.0),
+        // Drift as a fraction of each channel's bound: mostly inside, sometimes beyond.
+        prop_oneof![
+            4 => prop::array::uniform5(-0.95f64..0.95),
+            1 => prop::array::uniform5(-1.6f64..1.6),
+        ],
         prop_oneof![Just(0.0), 0.0f64..0.3, 0.0f64..3.0],
         0usize..4,
     )
@@ -575,12 +580,12 @@ proptest! {
         };
         // First a steady rest with a drift inside the bounds, so tracking has acted before the
         // random stretches begin.
-        let settle = Stretch { steps: 400, theta_deg: 0.0, drift: [0.2, 0.5, 1.0, 0.5, 0.2], noise: 0.0, press: 0 };
+        let settle = Stretch { steps: 400, theta_deg: 0.0, drift: [0.2, 0.3, 0.2, 0.3, 0.2], noise: 0.0, press: 0 };
         for s in std::iter::once(&settle).chain(&stretches) {
             for _ in 0..s.steps {
                 let mut l = [0.0; 5];
                 for i in 0..5 {
-                    l[i] = (CAL[i] + s.drift[i] + s.noise * noise()).max(0.0);
+                    l[i] = (CAL[i] + s.drift[i] * bound(i) + s.noise * noise()).max(0.0);
                 }
                 match s.press {
                     1 => l[3] += 40.0,

@@ -68,7 +68,33 @@ fn mapping_and_smoothing_allocate_nothing() {
 
 #[test]
 fn a_controller_step_allocates_nothing() {
-    let device = DeviceConfig::default().validate().unwrap();
+    controller_steps_allocate_nothing(DeviceConfig::default().validate().unwrap());
+}
+
+#[test]
+fn a_controller_step_with_every_option_allocates_nothing() {
+    let mut c = DeviceConfig::default();
+    c.mapping.smoothing = torso_core::smoothing::SmoothingMode::OneEuro;
+    c.mapping.stop_assist.enabled = true;
+    c.mapping.backward_turning = true;
+    c.mapping.drive_profile_hold_s = 1.5;
+    for name in ["indoor", "outdoor"] {
+        c.mapping
+            .drive_profiles
+            .push(torso_core::config::DriveProfileSection {
+                name: name.try_into().unwrap(),
+                v_max_mps: 0.5,
+                w_max_radps: 0.5,
+                max_accel_mps2: 0.5,
+            })
+            .unwrap();
+    }
+    c.fsr.offset_tracking.enabled = true;
+    c.fsr.offset_tracking.quiet_s = 0.5;
+    controller_steps_allocate_nothing(c.validate().unwrap());
+}
+
+fn controller_steps_allocate_nothing(device: torso_core::config::Device) {
     let mut c = Controller::new(device.clone(), Some(&ProfileFile::neutral(5))).unwrap();
     let frames: Vec<([f64; 5], Quat, bool)> = (0..6000)
         .map(|i| {
@@ -82,7 +108,8 @@ fn a_controller_step_allocates_nothing() {
             };
             let l = [x % 9.0, 20.0, 40.0 * (x * 0.003).cos().abs(), x % 13.0, 1.0];
             let volts = l.map(|g| device.divider.volts_from_conductance_us(g));
-            let button = (i % 2000) > 1900 && (i % 2000) < 1960;
+            // Short presses (calibrations) and, every 3000 steps, a 2 s hold (drive profiles).
+            let button = (i % 2000) > 1900 && (i % 2000) < 1960 || (i % 3000) >= 2700;
             (volts, Quat::from_axis_angle([0.0, 1.0, 0.0], theta), button)
         })
         .collect();

@@ -1,14 +1,17 @@
 //! Property test over random and adversarial input streams through `Controller::step`: the
 //! command is always finite and within the limits, acceleration never exceeds `max_accel`,
 //! deceleration never exceeds `max_decel` except in the emergency stops of SAF-3/SAF-7, bad
-//! steps never increase motion, and nothing moves before the supervisor has armed.
+//! steps never increase motion, and nothing moves before the supervisor has armed. The same
+//! holds with every option beyond the paper turned on (stop assist, One Euro, drive profiles,
+//! offset tracking, backward turning).
 
 use proptest::prelude::*;
 use torso_core::bend::Quat;
-use torso_core::config::DeviceConfig;
+use torso_core::config::{Device, DeviceConfig, DriveProfileSection};
 use torso_core::controller::{Controller, Inputs};
 use torso_core::profile::ProfileFile;
 use torso_core::rad_from_deg;
+use torso_core::smoothing::SmoothingMode;
 use torso_core::supervisor::State;
 
 #[derive(Debug, Clone)]
@@ -89,12 +92,50 @@ fn stream() -> impl Strategy<Value = (Vec<Segment>, Vec<Glitch>)> {
     )
 }
 
+/// Every option beyond the paper on (the drive-profile hold at its shortest, 1.5 s, so the
+/// random button presses reach it).
+fn every_option() -> Device {
+    let mut c = DeviceConfig::default();
+    c.mapping.smoothing = SmoothingMode::OneEuro;
+    c.mapping.stop_assist.enabled = true;
+    c.mapping.backward_turning = true;
+    c.mapping.drive_profile_hold_s = 1.5;
+    for (name, v, a) in [("indoor", 0.4, 0.5), ("outdoor", 1.0, 1.0)] {
+        c.mapping
+            .drive_profiles
+            .push(DriveProfileSection {
+                name: name.try_into().unwrap(),
+                v_max_mps: v,
+                w_max_radps: v,
+                max_accel_mps2: a,
+            })
+            .unwrap();
+    }
+    c.fsr.offset_tracking.enabled = true;
+    c.fsr.offset_tracking.quiet_s = 0.5;
+    c.validate().unwrap()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
     #[test]
     fn commands_stay_safe_on_any_stream((segments, glitches) in stream()) {
-        let device = DeviceConfig::default().validate().unwrap();
+        check_stream(DeviceConfig::default().validate().unwrap(), &segments, &glitches)?;
+    }
+
+    #[test]
+    fn commands_stay_safe_on_any_stream_with_every_option((segments, glitches) in stream()) {
+        check_stream(every_option(), &segments, &glitches)?;
+    }
+}
+
+fn check_stream(
+    device: Device,
+    segments: &[Segment],
+    glitches: &[Glitch],
+) -> Result<(), TestCaseError> {
+    {
         let lim = device.safety;
         let nominal = 1.0 / device.rate_hz;
         let mut c = Controller::new(device.clone(), Some(&ProfileFile::neutral(5))).unwrap();
@@ -105,23 +146,51 @@ proptest! {
         let mut k = 0usize;
         // Start with an arming hold and a drive so the random part begins in motion.
         let start = [
-            Segment { steps: 130, theta_deg: 0.0, pattern: 0, button: false, estop: false, reset: false },
-            Segment { steps: 100, theta_deg: 30.0, pattern: 1, button: false, estop: false, reset: false },
+            Segment {
+                steps: 130,
+                theta_deg: 0.0,
+                pattern: 0,
+                button: false,
+                estop: false,
+                reset: false,
+            },
+            Segment {
+                steps: 100,
+                theta_deg: 30.0,
+                pattern: 1,
+                button: false,
+                estop: false,
+                reset: false,
+            },
         ];
         let mut driven = 0usize;
-        for (i, seg) in start.iter().chain(&segments).enumerate() {
+        for (i, seg) in start.iter().chain(segments).enumerate() {
             let clean = i < start.len();
             for _ in 0..seg.steps {
-                let g = if clean { Glitch::None } else { glitches[k % glitches.len()] };
+                let g = if clean {
+                    Glitch::None
+                } else {
+                    glitches[k % glitches.len()]
+                };
                 k += 1;
-                let dt = match g { Glitch::Dt(d) => d, _ => 0.01 };
+                let dt = match g {
+                    Glitch::Dt(d) => d,
+                    _ => 0.01,
+                };
                 t += dt;
                 theta += (seg.theta_deg - theta).clamp(-0.8, 0.8);
-                let mut volts = PATTERNS[seg.pattern].map(|l| device.divider.volts_from_conductance_us(l));
-                if let Glitch::FsrVolts(v) = g { volts[1] = v; }
+                let mut volts =
+                    PATTERNS[seg.pattern].map(|l| device.divider.volts_from_conductance_us(l));
+                if let Glitch::FsrVolts(v) = g {
+                    volts[1] = v;
+                }
                 let mut bar = Quat::from_axis_angle([0.0, 1.0, 0.0], rad_from_deg(theta));
-                if let Glitch::NanBar = g { bar.x = f64::NAN; }
-                if let Glitch::BigQuat = g { bar = Quat::new(bar.w * 1.3, bar.x * 1.3, bar.y * 1.3, bar.z * 1.3); }
+                if let Glitch::NanBar = g {
+                    bar.x = f64::NAN;
+                }
+                if let Glitch::BigQuat = g {
+                    bar = Quat::new(bar.w * 1.3, bar.x * 1.3, bar.y * 1.3, bar.z * 1.3);
+                }
                 let inputs = Inputs {
                     fsr_volts: (!matches!(g, Glitch::DropFsr)).then_some(&volts[..]),
                     bar: (!matches!(g, Glitch::DropBar)).then_some(bar),
@@ -132,27 +201,43 @@ proptest! {
                 };
                 let o = c.step(&inputs, t);
                 prop_assert!(o.v.is_finite() && o.w.is_finite());
-                prop_assert!(o.v.abs() <= device.v_max + 1e-12 && o.w.abs() <= device.w_max + 1e-12);
+                prop_assert!(
+                    o.v.abs() <= device.v_max + 1e-12 && o.w.abs() <= device.w_max + 1e-12
+                );
                 let good_dt = dt.is_finite() && dt > 0.0 && dt <= lim.max_dt_s;
                 let step_dt = if good_dt { dt } else { nominal };
                 let (dv, dw) = (o.v.abs() - pv.abs(), o.w.abs() - pw.abs());
                 if !good_dt {
                     prop_assert!(dv <= 1e-12 && dw <= 1e-12, "bad dt increased motion");
                 }
-                prop_assert!(dv <= lim.max_accel_mps2 * step_dt + 1e-9, "accel {}", dv / step_dt);
+                prop_assert!(
+                    dv <= lim.max_accel_mps2 * step_dt + 1e-9,
+                    "accel {}",
+                    dv / step_dt
+                );
                 prop_assert!(dw <= lim.max_angular_accel_radps2 * step_dt + 1e-9);
                 // Across a sign change the braking counts too.
                 let decel = (pv - o.v).abs().min(pv.abs());
                 if o.state != State::Estop {
-                    prop_assert!(decel <= lim.max_decel_mps2 * step_dt + 1e-9, "decel {}", decel / step_dt);
+                    prop_assert!(
+                        decel <= lim.max_decel_mps2 * step_dt + 1e-9,
+                        "decel {}",
+                        decel / step_dt
+                    );
                 }
                 match o.state {
                     State::Armed | State::Driving => armed_since_disarm = true,
-                    State::Disarmed | State::Calibrating if o.v == 0.0 && o.w == 0.0 => armed_since_disarm = false,
+                    State::Disarmed | State::Calibrating if o.v == 0.0 && o.w == 0.0 => {
+                        armed_since_disarm = false
+                    }
                     _ => {}
                 }
                 if dv > 0.0 || dw > 0.0 {
-                    prop_assert!(o.state == State::Driving && armed_since_disarm, "motion increase in {:?}", o.state);
+                    prop_assert!(
+                        o.state == State::Driving && armed_since_disarm,
+                        "motion increase in {:?}",
+                        o.state
+                    );
                 }
                 if matches!(o.state, State::Calibrating | State::Estop) {
                     prop_assert_eq!((o.v, o.w), (0.0, 0.0));
@@ -164,4 +249,5 @@ proptest! {
         }
         prop_assert!(driven > 50, "the stream must exercise driving");
     }
+    Ok(())
 }

@@ -407,6 +407,45 @@ mod tests {
     }
 
     #[test]
+    fn the_options_beyond_the_paper_load_and_round_trip_through_a_log() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = "[fsr.offset_tracking]\nenabled = true\nquiet_s = 4.0\n\n\
+                    [mapping]\nsmoothing = \"one_euro\"\nbackward_turning = true\n\n\
+                    [mapping.one_euro]\nbeta = 2.0\n\n\
+                    [mapping.stop_assist]\nenabled = true\n\n\
+                    [[mapping.drive_profiles]]\nname = \"indoor\"\nv_max_mps = 0.4\n\
+                    w_max_radps = 0.5\nmax_accel_mps2 = 0.5\n\n\
+                    [[mapping.drive_profiles]]\nname = \"outdoor\"\nv_max_mps = 1.0\n\
+                    w_max_radps = 1.0\nmax_accel_mps2 = 1.0\n";
+        let p = write(dir.path(), "t.toml", text);
+        let c = load_config(Some(&p)).unwrap();
+        let d = &c.device;
+        assert_eq!(d.smoothing, torso_core::smoothing::SmoothingMode::OneEuro);
+        assert_eq!(d.one_euro.beta, 2.0);
+        assert!(d.stop_assist.is_some());
+        assert_eq!(d.backward_turn_max_radps, Some(0.3));
+        assert_eq!(d.drive_profiles.len(), 2);
+        assert_eq!(d.drive_profiles[1].name.as_str(), "outdoor");
+        assert_eq!(d.offset_tracking.map(|o| o.quiet_s), Some(4.0));
+        let again = config_from_text(&p, &config_toml(&c)).unwrap();
+        assert_eq!(again.file, c.file);
+        // A drive profile above the device's limits names the file and the key.
+        let p = write(
+            dir.path(),
+            "u.toml",
+            "[[mapping.drive_profiles]]\nname = \"x\"\nv_max_mps = 2.0\n\
+             w_max_radps = 0.5\nmax_accel_mps2 = 0.5\n",
+        );
+        let e = load_config(Some(&p)).unwrap_err().to_string();
+        assert!(
+            e.contains("u.toml")
+                && e.contains("mapping.drive_profiles")
+                && e.contains("drive_profiles[0].v_max_mps"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn partial_file_takes_defaults_for_the_rest() {
         let dir = tempfile::tempdir().unwrap();
         let p = write(dir.path(), "t.toml", "[mapping]\nv_max_mps = 0.5\n");

@@ -18,6 +18,20 @@ contact_threshold_us = 5.0
 # stuck at full scale); saturated for longer than safety.fsr_timeout_s is a fault (SAF-5).
 saturation_fraction = 0.995
 
+[fsr.offset_tracking]
+# Drift-free offsets (off by default, as in the paper): FSRs creep (about 5 % per decade of load
+# time), so offsets taken at the start of a session drift. When enabled, while the device is
+# armed and at rest, theta_b in the dead zone and every channel steady for quiet_s, the offsets
+# move gain of the way toward the resting reading, never further from the calibrated offset G0
+# than max(max_shift_us, max_shift_fraction * G0). A resting reading beyond that bound is not
+# followed: the controller asks for a new neutral calibration instead. Each adjustment is logged.
+enabled = false
+quiet_s = 5.0             # rest this long (s), steady, before one adjustment
+max_sd_us = 1.0           # "steady": every channel's standard deviation at most this (uS)
+gain = 0.5                # fraction of the way to the resting reading per adjustment, (0, 1]
+max_shift_fraction = 0.25 # bound on the change, as a fraction of the calibrated offset
+max_shift_us = 1.0        # smallest bound (uS), for offsets near zero
+
 [imu]
 # Lateral axis of the bar IMU ("x", "y" or "z") and the sign that makes forward bending positive.
 bend_axis = "y"
@@ -36,7 +50,44 @@ backward_weight = -0.8      # W_v^b in [-1, 0): backward speed relative to v_max
 v_max_mps = 1.0             # maximum linear speed (m/s), at most 4.2
 w_max_radps = 1.0           # maximum angular speed (rad/s), at most 10
 smoothing = "ema"           # "ema" (rate-independent low-pass) | "fir" (literal 0.1/0.9) | "none"
+                            # | "one_euro" (One Euro filter on theta_b and delta, see below)
 smoothing_tau_s = 0.0949    # EMA time constant (s): the paper's a = 0.1 at 100 Hz
+backward_turning = false    # a small turn while reversing (off, as in the paper: see README)
+backward_turn_max_radps = 0.3 # its largest angular speed (rad/s), at most w_max_radps
+drive_profile_hold_s = 3.0  # button hold (s, at least 1.5) that selects the next drive profile
+
+[mapping.one_euro]
+# The One Euro filter (Casiez et al., CHI 2012) of smoothing = "one_euro", on the inputs theta_b
+# (in units of theta_fm_default) and delta (sensor units); the command is not smoothed, so the
+# safety limits still act last. Cutoff = min_cutoff_hz + beta * |rate|. Tune with the rider
+# still: lower min_cutoff_hz until the jitter at rest is acceptable; then raise beta until quick
+# leans no longer lag.
+min_cutoff_hz = 1.0         # cutoff at rest (Hz): lower = less jitter, more lag when slow
+beta = 1.0                  # cutoff increase per unit/s of rate: higher = less lag when quick
+d_cutoff_hz = 1.0           # cutoff of the rate estimate (Hz)
+
+[mapping.stop_assist]
+# Stop assist (off by default): a falling command follows with fall_tau_s instead of
+# smoothing_tau_s (ema), and once theta_b has been in the dead zone for zero_after_s the command
+# asked for is exactly zero. The deceleration limits below still apply.
+enabled = false
+fall_tau_s = 0.03           # time constant of a falling magnitude (s), <= smoothing_tau_s
+zero_after_s = 0.1          # time in the dead zone before the command is zero (s)
+
+# Drive profiles (none by default: the limits above, as in the paper). Each is a named speed and
+# acceleration set at or below v_max_mps, w_max_radps and safety.max_accel_mps2; the first is in
+# force at start-up, and holding the button for drive_profile_hold_s at rest selects the next
+# (a change while moving is refused). Decelerations never change. For example:
+# [[mapping.drive_profiles]]
+# name = "indoor"
+# v_max_mps = 0.4
+# w_max_radps = 0.6
+# max_accel_mps2 = 0.5
+# [[mapping.drive_profiles]]
+# name = "outdoor"
+# v_max_mps = 1.0
+# w_max_radps = 1.0
+# max_accel_mps2 = 1.0
 
 [safety]
 arm_time_s = 1.0                 # SAF-1: hold the dead zone this long before driving

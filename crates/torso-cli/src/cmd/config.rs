@@ -86,6 +86,56 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
                 d.smoothing,
                 d.smoothing_tau_s
             );
+            if d.smoothing == torso_core::smoothing::SmoothingMode::OneEuro {
+                let e = &d.one_euro;
+                println!(
+                    "  one euro: theta_b and delta filtered, cutoff {} Hz at rest + {} Hz per unit/s of rate (rate filtered at {} Hz); the command is not smoothed",
+                    e.min_cutoff_hz, e.beta, e.d_cutoff_hz
+                );
+            }
+            match d.stop_assist {
+                Some(a) => println!(
+                    "  stop assist: on; a falling command follows with tau {} s, zero after {} s in the dead zone (decel limits still apply)",
+                    a.fall_tau_s, a.zero_after_s
+                ),
+                None => println!("  stop assist: off"),
+            }
+            match d.backward_turn_max_radps {
+                Some(w) => println!("  backward turning: on, at most {w} rad/s while reversing"),
+                None => println!("  backward turning: off (no turn while reversing)"),
+            }
+            if d.drive_profiles.is_empty() {
+                println!("  drive profiles: none (the speeds and limits above)");
+            } else {
+                let list: Vec<String> = d
+                    .drive_profiles
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| {
+                        format!(
+                            "{} {} ({} m/s, {} rad/s, {} m/s^2)",
+                            i + 1,
+                            p.name,
+                            p.v_max,
+                            p.w_max,
+                            p.max_accel_mps2
+                        )
+                    })
+                    .collect();
+                println!(
+                    "  drive profiles: {}; {} in force at start-up, a {} s button hold at rest selects the next",
+                    list.join(", "),
+                    d.drive_profiles[0].name,
+                    d.drive_profile_hold_s
+                );
+            }
+            match d.offset_tracking {
+                Some(o) => println!(
+                    "  offset tracking: on; after {} s at rest (channels within {} uS sd) offsets move {} of the way to the reading, at most max({} uS, {} x offset) from calibration",
+                    o.quiet_s, o.max_sd_us, o.gain, o.max_shift_us, o.max_shift_fraction
+                ),
+                None => println!("  offset tracking: off"),
+            }
             let s = &d.safety;
             println!(
                 "  safety: arm after {} s in the dead zone; stale FSR {} s, IMU {} s; fall at {:.0} deg or {:.0} deg/s",

@@ -395,6 +395,11 @@ pub struct TaskParams {
     pub settle_s: f64,
     /// Longest time a session may take before it is abandoned (s). Assumed.
     pub timeout_s: f64,
+    /// Length of the drift task (s): laps until at least this much time is planned. Assumed
+    /// (issue 11: 20 minutes).
+    pub drift_duration_s: f64,
+    /// Rest after each lap of the drift task, at the finish line (s). Assumed.
+    pub drift_rest_s: f64,
 }
 
 impl Default for TaskParams {
@@ -413,6 +418,8 @@ impl Default for TaskParams {
             stop_trials: 3,
             settle_s: 1.0,
             timeout_s: 900.0,
+            drift_duration_s: 1200.0,
+            drift_rest_s: 30.0,
         }
     }
 }
@@ -669,6 +676,14 @@ impl World {
         }
         c.positive("settle_s", k.settle_s)?;
         c.positive("timeout_s", k.timeout_s)?;
+        if !(k.drift_duration_s >= 60.0 && k.drift_duration_s <= 14_400.0) {
+            return Err(c.err(
+                "drift_duration_s",
+                "a duration from 60 s to 4 h",
+                k.drift_duration_s,
+            ));
+        }
+        c.non_negative("drift_rest_s", k.drift_rest_s)?;
 
         let c = Check { section: "faults" };
         for (key, v) in [

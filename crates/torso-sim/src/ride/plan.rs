@@ -125,6 +125,40 @@ pub(crate) fn plan(world: &World, device: &Device, spec: &SessionSpec, calibrate
                 ));
             }
         }
+        Task::Drift => {
+            // One lap a cycle, stopping at the finish line, then a rest; the device is put
+            // back at the start. As many cycles as fill the duration at the slow speed.
+            let one_lap = crate::ride::params::CourseParams {
+                laps: 1,
+                ..world.course.clone()
+            };
+            let course = Course::new(&one_lap, k.runout_m);
+            let slow = world.rider.slow_speed_mps * tr.speed;
+            let cycle = course.finish / slow + k.drift_rest_s + k.settle_s + 3.0;
+            let cycles = (k.drift_duration_s / cycle).ceil().max(1.0) as u32;
+            for lap in 1..=cycles {
+                if lap > 1 {
+                    back_to_start(&mut legs);
+                }
+                legs.push((
+                    format!("lap{lap}"),
+                    Leg::Follow {
+                        guide: guide(course.path.clone(), slow, Some(course.finish)),
+                        finish: None,
+                        stop_at: Some(course.finish),
+                        carrying: 0.0,
+                    },
+                ));
+                legs.push((
+                    format!("rest{lap}"),
+                    Leg::Still {
+                        duration: k.drift_rest_s.max(0.1),
+                        reach: false,
+                        carrying: (0.0, 0.0),
+                    },
+                ));
+            }
+        }
         Task::Transfer => {
             let d = k.table_distance_m;
             let cruise = world.rider.slow_speed_mps.max(0.6) * tr.speed;

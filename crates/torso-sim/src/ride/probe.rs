@@ -1,6 +1,7 @@
 //! Measurements of the controller alone, with an ideal rider: the command delay, the time from
 //! a step of intent at the sensors to 63 % of the resulting command, through `Controller::step`
-//! with the device's smoothing and limits.
+//! with the device's smoothing and limits; and the stop delay, from the start of a return to
+//! upright at full speed until the command sent is zero.
 
 use crate::ride::sensors::quat_rpy;
 use torso_core::bend::Quat;
@@ -69,6 +70,57 @@ pub fn command_delay(device: &Device) -> Option<Delays> {
     })
 }
 
+/// The stop delay (s) of `device`: the ideal rider of [`command_delay`], at full speed 3 s after
+/// the lean, returns to upright at [`LEAN_RATE_RADPS`]; the delay is the time from the start of
+/// the return until the command sent is exactly zero. `None` if the device never drives or
+/// never stops within 5 s.
+pub fn stop_delay(device: &Device) -> Option<f64> {
+    let n = device.fsr_count();
+    let profile = ProfileFile::neutral(n);
+    let mut c = Controller::new(device.clone(), Some(&profile)).ok()?;
+    let dt = 1.0 / device.rate_hz;
+    let mid = device
+        .locations
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .map(|(i, _)| i)?;
+    let mut volts = vec![0.0; n];
+    volts[mid] = device.divider.volts_from_conductance_us(60.0);
+    let bend = device.theta_fm_default + 2f64.to_radians();
+    let (lean_at, back_at, end) = (2.0, 5.0, 10.0);
+    let mut moving = false;
+    let mut k = 0u64;
+    loop {
+        let t = k as f64 * dt;
+        if t > end {
+            return None;
+        }
+        let theta = if t < back_at {
+            ((t - lean_at).max(0.0) * LEAN_RATE_RADPS).min(bend)
+        } else {
+            (bend - (t - back_at) * LEAN_RATE_RADPS).max(0.0)
+        };
+        let out = c.step(
+            &Inputs {
+                fsr_volts: Some(&volts),
+                bar: Some(quat_rpy(0.0, theta, 0.0)),
+                base: Some(Quat::IDENTITY),
+                ..Inputs::default()
+            },
+            t,
+        );
+        if t < back_at {
+            moving = out.v > 1e-3;
+        } else if !moving {
+            return None;
+        } else if out.v == 0.0 {
+            return Some(t - back_at);
+        }
+        k += 1;
+    }
+}
+
 /// The two delays [`command_delay`] measures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Delays {
@@ -98,5 +150,26 @@ mod tests {
         let d = cfg.validate().unwrap();
         let expect = d.thresholds.ft / LEAN_RATE_RADPS + 0.63 * d.v_max / d.safety.max_accel_mps2;
         assert!((none - expect).abs() < 0.03, "{none} vs {expect}");
+    }
+
+    #[test]
+    fn the_stop_delay_is_set_by_the_smoothing_and_the_decel_limit() {
+        let cfg = DeviceConfig::default();
+        let ema = stop_delay(&cfg.validate().unwrap()).unwrap();
+        let mut none = cfg.clone();
+        none.mapping.smoothing = SmoothingMode::None;
+        let d = none.validate().unwrap();
+        let none = stop_delay(&d).unwrap();
+        // Without smoothing: the bend falls through P until the dead zone at 90 °/s, and the
+        // command follows within the 2 m/s² deceleration limit (1 m/s in 0.5 s at most).
+        let to_dead_zone = (d.theta_fm_default + 2f64.to_radians() - d.thresholds.ft) / LEAN_RATE_RADPS;
+        assert!(none <= to_dead_zone + d.v_max / d.safety.max_decel_mps2 + 0.02, "{none}");
+        assert!(none >= to_dead_zone - 0.02, "{none}");
+        // The paper's EMA only approaches zero (to within 1e-6 after ~1.3 s): a longer stop.
+        assert!(ema > none + 0.5, "{ema} vs {none}");
+        let mut assisted = cfg.clone();
+        assisted.mapping.stop_assist.enabled = true;
+        let assisted = stop_delay(&assisted.validate().unwrap()).unwrap();
+        assert!(assisted < ema - 0.5, "{assisted} vs {ema}");
     }
 }

@@ -14,6 +14,10 @@ pub enum Task {
     Transfer,
     /// Driving at speed and stopping at a marked line.
     Stop,
+    /// A long session for FSR drift: laps of the figure-8 at the slow speed, each ending at
+    /// the finish line and followed by a rest, for `tasks.drift_duration_s` (not one of the
+    /// paper's tasks; `torso ride --compare drift` rides it).
+    Drift,
 }
 
 impl Task {
@@ -23,6 +27,7 @@ impl Task {
             Task::Path => "path",
             Task::Transfer => "transfer",
             Task::Stop => "stop",
+            Task::Drift => "drift",
         }
     }
 }
@@ -94,6 +99,11 @@ pub struct LegRecord {
     pub moved_m: f64,
     /// The rider meant to stand still throughout.
     pub still: bool,
+    /// Torso: the mean direction error over the leg's driving steps with contact: how far the
+    /// controller's `δ` lies from the `δ` the same pressures would give with offsets taken at
+    /// that moment (the resting reading under the sensors' current creep), in sensor-location
+    /// units (the outermost sensors at ±1). `None` when the leg did not drive.
+    pub direction_error: Option<f64>,
 }
 
 /// A safety stop: the supervisor entered `stopping`, `fault` or `estop`.
@@ -142,6 +152,11 @@ impl Session {
             .iter()
             .filter_map(|l| l.finish.map(|f| (l.label.as_str(), l.start, f)))
             .collect()
+    }
+
+    /// The direction error of the last leg that drove (see [`LegRecord::direction_error`]).
+    pub fn direction_error_end(&self) -> Option<f64> {
+        self.legs.iter().rev().find_map(|l| l.direction_error)
     }
 
     /// The recorded steps from `start` to `end` (s), both included.

@@ -90,6 +90,24 @@ impl FsrArray {
             .collect()
     }
 
+    /// The conductance (µS) each sensor would read now, without noise or hysteresis, under a
+    /// rider resting upright with `total` newtons centred on the array: what a neutral
+    /// calibration made now would take as offsets (the sensors' creep as it stands).
+    pub fn resting_conductances(&self, total: f64) -> Vec<f64> {
+        self.forces(total, 0.0)
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| {
+                let creep = if self.p.creep {
+                    1.0 + self.p.creep_per_decade * (1.0 + self.loaded_for[i]).log10()
+                } else {
+                    1.0
+                };
+                (self.p.us_per_n * self.sensitivity[i] * f * creep).max(0.0)
+            })
+            .collect()
+    }
+
     /// Divider voltages for conductances (µS), with ADC noise, clamped to `[0, V_s]`.
     pub fn volts(&self, g_us: &[f64], rng: &mut Rng) -> Vec<f64> {
         let vs = self.divider.supply_voltage;

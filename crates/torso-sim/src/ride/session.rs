@@ -15,6 +15,7 @@ use torso_core::bend::Quat;
 use torso_core::calibration::CuePhase;
 use torso_core::config::Device;
 use torso_core::controller::{CalibrationEvent, CalibrationKind, Controller, Inputs, Output};
+use torso_core::cop::{Contact, centre_of_pressure};
 use torso_core::profile::ProfileFile;
 use torso_core::supervisor::State;
 
@@ -171,6 +172,7 @@ pub fn run_with(
         let mut stop_error = None;
         let mut moved = 0.0;
         let mut settled_for = 0.0;
+        let mut dir_err = (0.0f64, 0u32);
         let mut cal_phase = 0u8;
         let mut cal_wait = t + 1.0;
         let still = matches!(leg, Leg::Still { .. });
@@ -184,6 +186,7 @@ pub fn run_with(
                 stop_error: None,
                 moved_m: 0.0,
                 still: false,
+                direction_error: None,
             });
             continue;
         }
@@ -469,6 +472,25 @@ pub fn run_with(
                                 });
                             }
                         }
+                        if let Some(n) = &o.notice {
+                            out.events.push((t, n.to_string()));
+                        }
+                        if o.state == State::Driving
+                            && let (Some(d), Some(p)) = (o.delta, &out.profile)
+                        {
+                            let rest = fsr.resting_conductances(world.fsr.rest_force_n);
+                            let lambda: Vec<f64> =
+                                g.iter().zip(&rest).map(|(g, r)| (g - r).max(0.0)).collect();
+                            if let Contact::At { delta } = centre_of_pressure(
+                                &lambda,
+                                &p.calibration.alpha,
+                                &device.locations,
+                                device.contact_threshold_us,
+                            ) {
+                                dir_err.0 += (d - delta).abs();
+                                dir_err.1 += 1;
+                            }
+                        }
                         last_state = Some(o.state);
                         last_cue = o.cue.phase;
                         out.rows.push(row(
@@ -545,6 +567,7 @@ pub fn run_with(
             stop_error,
             moved_m: moved,
             still,
+            direction_error: (dir_err.1 > 0).then(|| dir_err.0 / f64::from(dir_err.1)),
         });
         if abandoned.is_some() {
             out.abandoned = abandoned;

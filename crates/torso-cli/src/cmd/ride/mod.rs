@@ -14,7 +14,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use torso_core::config::Device;
+use torso_core::config::{Device, DeviceConfig};
 use torso_core::profile::ProfileFile;
 use torso_core::smoothing::SmoothingMode;
 use torso_runtime::{load_config, read_profile_file};
@@ -50,6 +50,26 @@ pub enum TaskArg {
 pub enum CompareArg {
     /// The command smoothing: `none`, `fir`, `ema`.
     Smoothing,
+    /// The stop assist (`[mapping.stop_assist]`): `off`, `on`.
+    StopAssist,
+    /// The One Euro filter on the inputs (`smoothing = "one_euro"`): `off` (the configured
+    /// smoothing, `ema` if that is `one_euro`), `on`.
+    OneEuro,
+    /// Offset tracking (`[fsr.offset_tracking]`): `off`, `on`; also a long session per rider
+    /// with FSR creep on, reporting the direction error at its end.
+    Drift,
+}
+
+impl CompareArg {
+    /// The key in the JSON and the messages.
+    fn key(self) -> &'static str {
+        match self {
+            CompareArg::Smoothing => "smoothing",
+            CompareArg::StopAssist => "stop-assist",
+            CompareArg::OneEuro => "one-euro",
+            CompareArg::Drift => "drift",
+        }
+    }
 }
 
 /// Arguments of `torso ride`.
@@ -218,8 +238,12 @@ pub fn run(a: RideArgs) -> Result<()> {
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     let specs = specs(&a, &world);
-    if let Some(CompareArg::Smoothing) = a.compare {
-        return compare_smoothing(&a, &world, &cfg.device, profile.as_ref(), &specs);
+    match a.compare {
+        Some(CompareArg::Smoothing) => {
+            return compare_smoothing(&a, &world, &cfg.device, profile.as_ref(), &specs);
+        }
+        Some(key) => return compare_option(&a, &world, &cfg.file, profile.as_ref(), &specs, key),
+        None => {}
     }
     files::prepare_out(&a.out)?;
     if specs.iter().any(|s| s.task == Task::Path) {
@@ -330,4 +354,186 @@ fn compare_smoothing(
         Format::Table => print!("{lines}"),
     }
     Ok(())
+}
+
+/// The configuration of variant `on` (or off) of `key`, from the file's values (so the option's
+/// own parameters are the configured ones).
+fn variant(file: &DeviceConfig, key: CompareArg, on: bool) -> DeviceConfig {
+    use torso_core::smoothing::SmoothingMode;
+    let mut c = file.clone();
+    match key {
+        CompareArg::Smoothing => {}
+        CompareArg::StopAssist => c.mapping.stop_assist.enabled = on,
+        CompareArg::OneEuro => {
+            c.mapping.smoothing = if on {
+                SmoothingMode::OneEuro
+            } else if c.mapping.smoothing == SmoothingMode::OneEuro {
+                SmoothingMode::Ema
+            } else {
+                c.mapping.smoothing
+            };
+        }
+        CompareArg::Drift => c.fsr.offset_tracking.enabled = on,
+    }
+    c
+}
+
+/// What the long drift session of one rider gave.
+struct DriftOutcome {
+    first: Option<f64>,
+    end: Option<f64>,
+    duration_s: f64,
+    safety_stops: usize,
+    adjustments: usize,
+    neutral_requests: usize,
+    abandoned: bool,
+}
+
+/// The drift task of every torso rider in `specs`, with FSR creep on.
+fn drift_sessions(
+    world: &World,
+    device: &Device,
+    profile: Option<&ProfileFile>,
+    specs: &[SessionSpec],
+    label: &str,
+) -> Vec<DriftOutcome> {
+    let mut world = world.clone();
+    world.fsr.creep = true;
+    let mut riders: Vec<&SessionSpec> = specs
+        .iter()
+        .filter(|s| s.interface == Interface::Torso)
+        .collect();
+    riders.dedup_by(|a, b| a.traits.id == b.traits.id);
+    let drift: Vec<SessionSpec> = riders
+        .into_iter()
+        .map(|s| SessionSpec {
+            task: Task::Drift,
+            ..s.clone()
+        })
+        .collect();
+    let bar = progress(drift.len() as u64, label);
+    let out = drift
+        .par_iter()
+        .map(|spec| {
+            let s = torso_sim::ride::run(&world, device, spec, profile);
+            let count = |what: &str| s.events.iter().filter(|e| e.1.starts_with(what)).count();
+            let o = DriftOutcome {
+                first: s.legs.iter().find_map(|l| l.direction_error),
+                end: s.direction_error_end(),
+                duration_s: s.rows.last().map_or(0.0, |r| r.t),
+                safety_stops: s.safety_stops.len(),
+                adjustments: count("FSR offsets followed drift"),
+                neutral_requests: s
+                    .events
+                    .iter()
+                    .filter(|e| e.1.contains("calibrate neutral again"))
+                    .count(),
+                abandoned: s.abandoned.is_some(),
+            };
+            bar.inc(1);
+            o
+        })
+        .collect();
+    bar.finish_and_clear();
+    out
+}
+
+fn mean_sd(v: &[f64]) -> serde_json::Value {
+    if v.is_empty() {
+        return serde_json::Value::Null;
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = (v.len() > 1)
+        .then(|| (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
+    serde_json::json!({"mean": m, "sd": sd, "n": v.len()})
+}
+
+/// `--compare stop-assist | one-euro | drift`: the same riders with the option off and on.
+fn compare_option(
+    a: &RideArgs,
+    world: &World,
+    file: &DeviceConfig,
+    profile: Option<&ProfileFile>,
+    specs: &[SessionSpec],
+    key: CompareArg,
+) -> Result<()> {
+    let mut variants = serde_json::Map::new();
+    let mut lines = String::new();
+    for (name, on) in [("off", false), ("on", true)] {
+        let d = variant(file, key, on)
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{} {name}: {e}", key.key()))?;
+        let label = format!("{} {name}", key.key());
+        let Some(delay) = torso_sim::ride::probe::command_delay(&d) else {
+            bail!("{label}: the ideal rider's step never produced a command");
+        };
+        let stop = torso_sim::ride::probe::stop_delay(&d);
+        let metrics = simulate(world, &d, profile, specs, &label, &|_| Ok(()))?;
+        let report = summary::Report::build(&metrics);
+        let json = report.json();
+        lines.push_str(&format!(
+            "{label}: command delay {:.3} s (filter alone {:.3} s), stop delay {}\n{}",
+            delay.command_s,
+            delay.smoothed_s,
+            stop.map_or("-".to_string(), |s| format!("{s:.3} s")),
+            report.table()
+        ));
+        let mut v = serde_json::Map::new();
+        v.insert("command_delay_s".into(), delay.command_s.into());
+        v.insert("smoothing_delay_s".into(), delay.smoothed_s.into());
+        v.insert("stop_delay_s".into(), stop.into());
+        v.insert("interfaces".into(), json["interfaces"].clone());
+        v.insert("wilcoxon".into(), json["wilcoxon"].clone());
+        if key == CompareArg::Drift {
+            let drift = drift_sessions(world, &d, profile, specs, &format!("{label} (drift)"));
+            let ends: Vec<f64> = drift.iter().filter_map(|o| o.end).collect();
+            let firsts: Vec<f64> = drift.iter().filter_map(|o| o.first).collect();
+            let sum = |f: fn(&DriftOutcome) -> usize| drift.iter().map(f).sum::<usize>();
+            let longest = drift.iter().map(|o| o.duration_s).fold(0.0, f64::max);
+            let end = mean_sd(&ends);
+            lines.push_str(&format!(
+                "{label}: drift session ({} riders, up to {:.0} s, FSR creep on): direction error first lap {}, last lap {}; {} offset adjustments, {} neutral requests, {} safety stops, {} abandoned\n",
+                drift.len(),
+                longest,
+                cell(&mean_sd(&firsts)),
+                cell(&end),
+                sum(|o| o.adjustments),
+                sum(|o| o.neutral_requests),
+                sum(|o| o.safety_stops),
+                sum(|o| usize::from(o.abandoned)),
+            ));
+            v.insert("direction_error_end".into(), end);
+            v.insert("direction_error_first".into(), mean_sd(&firsts));
+            v.insert(
+                "drift_session".into(),
+                serde_json::json!({
+                    "riders": drift.len(),
+                    "duration_s": longest,
+                    "offset_adjustments": sum(|o| o.adjustments),
+                    "neutral_requests": sum(|o| o.neutral_requests),
+                    "safety_stops": sum(|o| o.safety_stops),
+                    "abandoned_sessions": sum(|o| usize::from(o.abandoned)),
+                }),
+            );
+        }
+        variants.insert(name.into(), serde_json::Value::Object(v));
+    }
+    match a.format {
+        Format::Json => println!(
+            "{}",
+            serde_json::json!({"compare": key.key(), "variants": variants})
+        ),
+        Format::Table => print!("{lines}"),
+    }
+    Ok(())
+}
+
+/// `mean ± sd (n)` of a [`mean_sd`] value.
+fn cell(v: &serde_json::Value) -> String {
+    match (v["mean"].as_f64(), v["sd"].as_f64(), v["n"].as_u64()) {
+        (Some(m), Some(sd), Some(n)) => format!("{m:.4} ± {sd:.4} ({n})"),
+        (Some(m), None, Some(n)) => format!("{m:.4} ({n})"),
+        _ => "-".into(),
+    }
 }
