@@ -350,7 +350,8 @@ impl Default for FsrSection {
 /// reading steady (standard deviation at most `max_sd_us`) for `quiet_s`, the offsets move
 /// `gain` of the way toward the mean reading of that time, never further than the bound
 /// `max(max_shift_us, max_shift_fraction · G0_i)` from the calibrated offset `G0_i`. A reading
-/// beyond its bound is not followed: the controller asks for a new neutral calibration instead.
+/// beyond its bound is not followed: after three such resting stretches in a row the controller
+/// asks for a new neutral calibration instead.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
@@ -376,7 +377,7 @@ impl Default for OffsetTrackingSection {
             quiet_s: 5.0,
             max_sd_us: 1.0,
             gain: 0.5,
-            max_shift_fraction: 0.25,
+            max_shift_fraction: 0.4,
             max_shift_us: 1.0,
         }
     }
@@ -467,7 +468,7 @@ impl Default for OneEuroSection {
     fn default() -> Self {
         OneEuroSection {
             min_cutoff_hz: 1.0,
-            beta: 1.0,
+            beta: 5.0,
             d_cutoff_hz: 1.0,
         }
     }
@@ -493,8 +494,8 @@ impl Default for StopAssistSection {
     fn default() -> Self {
         StopAssistSection {
             enabled: false,
-            fall_tau_s: 0.03,
-            zero_after_s: 0.1,
+            fall_tau_s: 0.015,
+            zero_after_s: 0.05,
         }
     }
 }

@@ -34,6 +34,11 @@ pub const RATE_WINDOW_S: f64 = 0.02;
 /// reported): the offsets have already caught up.
 pub const MIN_ADJUSTMENT_US: f64 = 1e-3;
 
+/// Offset tracking asks for a neutral calibration only after this many steady resting stretches
+/// in a row lay beyond the bounds (a single one is more likely a resting posture off the neutral
+/// one than drift).
+pub const NEUTRAL_REQUEST_STRETCHES: u32 = 3;
+
 /// Quaternions whose norm is off by more than this fraction are implausible (SAF-5).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 0.1;
 
@@ -232,6 +237,7 @@ pub struct Controller {
     offset_shift: [f64; MAX_FSRS],
     quiet: Quiet,
     asked_neutral: bool,
+    beyond_bounds: u32,
 }
 
 /// Offset tracking's record of the current resting stretch: when it began and each channel's
@@ -373,6 +379,7 @@ impl Controller {
             offset_shift: [0.0; MAX_FSRS],
             quiet: Quiet::NONE,
             asked_neutral: false,
+            beyond_bounds: 0,
         };
         if let Some(p) = profile {
             let mapping = Mapping::new(c.device.clone(), p.validate(&c.device)?);
@@ -754,6 +761,7 @@ impl Controller {
                         // New calibrated offsets: tracking starts again from them.
                         self.offset_shift = [0.0; MAX_FSRS];
                         self.asked_neutral = false;
+                        self.beyond_bounds = 0;
                     }
                     event = Some(match outcome {
                         Ok(()) => CalibrationEvent::Accepted(kind),
@@ -850,7 +858,8 @@ impl Controller {
     /// steady (standard deviation at most `max_sd_us`), the offsets move `gain` of the way to
     /// the stretch's mean, clamped to their bounds around the calibrated values (and never
     /// below zero). A channel whose mean lies beyond its bound stops the adjustment and asks
-    /// for a neutral calibration (once, until one is made). Any other step ends the stretch.
+    /// for a neutral calibration (once, until one is made, and only after
+    /// [`NEUTRAL_REQUEST_STRETCHES`] such stretches in a row). Any other step ends the stretch.
     fn track_offsets(
         &mut self,
         d: &Decision,
@@ -904,7 +913,9 @@ impl Controller {
             }
         }
         if let Some((i, off_by_us, bound_us, _)) = worst {
-            if self.asked_neutral {
+            // One resting posture off the neutral one is not drift: ask only when it persists.
+            self.beyond_bounds = self.beyond_bounds.saturating_add(1);
+            if self.asked_neutral || self.beyond_bounds < NEUTRAL_REQUEST_STRETCHES {
                 return None;
             }
             self.asked_neutral = true;
@@ -914,6 +925,7 @@ impl Controller {
                 bound_us,
             });
         }
+        self.beyond_bounds = 0;
         let mut next = self.offset_shift;
         let mut most: Option<(usize, f64)> = None;
         for i in 0..n {

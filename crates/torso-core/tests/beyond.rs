@@ -492,12 +492,36 @@ fn a_large_resting_change_asks_for_neutral_calibration_and_moves_nothing() {
     let out = rig.hold(&Frame::new(0.0, big), 10.0);
     let n = notices(&out);
     assert_eq!(n.len(), 1, "asked once: {n:?}");
+    // At the end of the third steady 2 s stretch beyond the bound (the first stretch, begun
+    // while arming on another reading, is not steady), not before.
+    let at = out.iter().position(|o| o.notice.is_some()).unwrap() as f64 * rig.dt;
+    assert!((at - 7.85).abs() < 0.05, "asked at {at} s");
     assert!(
         matches!(n[0], Notice::NeedsNeutral { channel: 2, off_by_us, bound_us }
             if (off_by_us - 10.0).abs() < 1e-6 && (bound_us - 5.0).abs() < 1e-12),
         "{n:?}"
     );
     assert_eq!(rig.c.fsr_offsets().unwrap().as_slice(), &CAL);
+}
+
+#[test]
+fn one_rest_off_the_neutral_posture_does_not_ask_for_a_calibration() {
+    let mut rig = Rig::with_device(tracking(2.0), Some(&tracked_profile()));
+    rig.arm();
+    let mut off = CAL;
+    off[1] += 4.0; // resting a little to one side: beyond FSR 2's 1.5 µS bound
+    let mut out = Vec::new();
+    for _ in 0..4 {
+        out.extend(rig.hold(&Frame::new(0.0, off), 4.5));
+        out.extend(rig.hold(&Frame::new(0.0, CAL), 2.5));
+    }
+    assert!(
+        !notices(&out)
+            .iter()
+            .any(|n| matches!(n, Notice::NeedsNeutral { .. })),
+        "{:?}",
+        notices(&out)
+    );
 }
 
 #[test]

@@ -24,12 +24,13 @@ saturation_fraction = 0.995
 # armed and at rest, theta_b in the dead zone and every channel steady for quiet_s, the offsets
 # move gain of the way toward the resting reading, never further from the calibrated offset G0
 # than max(max_shift_us, max_shift_fraction * G0). A resting reading beyond that bound is not
-# followed: the controller asks for a new neutral calibration instead. Each adjustment is logged.
+# followed: after three such rests in a row the controller asks for a new neutral calibration
+# instead. Each adjustment (and each request) is an event in the log.
 enabled = false
 quiet_s = 5.0             # rest this long (s), steady, before one adjustment
 max_sd_us = 1.0           # "steady": every channel's standard deviation at most this (uS)
 gain = 0.5                # fraction of the way to the resting reading per adjustment, (0, 1]
-max_shift_fraction = 0.25 # bound on the change, as a fraction of the calibrated offset
+max_shift_fraction = 0.4  # bound on the change, as a fraction of the calibrated offset
 max_shift_us = 1.0        # smallest bound (uS), for offsets near zero
 
 [imu]
@@ -63,7 +64,7 @@ drive_profile_hold_s = 3.0  # button hold (s, at least 1.5) that selects the nex
 # still: lower min_cutoff_hz until the jitter at rest is acceptable; then raise beta until quick
 # leans no longer lag.
 min_cutoff_hz = 1.0         # cutoff at rest (Hz): lower = less jitter, more lag when slow
-beta = 1.0                  # cutoff increase per unit/s of rate: higher = less lag when quick
+beta = 5.0                  # cutoff increase per unit/s of rate: higher = less lag when quick
 d_cutoff_hz = 1.0           # cutoff of the rate estimate (Hz)
 
 [mapping.stop_assist]
@@ -71,8 +72,8 @@ d_cutoff_hz = 1.0           # cutoff of the rate estimate (Hz)
 # smoothing_tau_s (ema), and once theta_b has been in the dead zone for zero_after_s the command
 # asked for is exactly zero. The deceleration limits below still apply.
 enabled = false
-fall_tau_s = 0.03           # time constant of a falling magnitude (s), <= smoothing_tau_s
-zero_after_s = 0.1          # time in the dead zone before the command is zero (s)
+fall_tau_s = 0.015          # time constant of a falling magnitude (s), <= smoothing_tau_s
+zero_after_s = 0.05         # time in the dead zone before the command is zero (s)
 
 # Drive profiles (none by default: the limits above, as in the paper). Each is a named speed and
 # acceleration set at or below v_max_mps, w_max_radps and safety.max_accel_mps2; the first is in

@@ -100,9 +100,9 @@ pub struct LegRecord {
     /// The rider meant to stand still throughout.
     pub still: bool,
     /// Torso: the mean direction error over the leg's driving steps with contact: how far the
-    /// controller's `δ` lies from the `δ` the same pressures would give with offsets taken at
-    /// that moment (the resting reading under the sensors' current creep), in sensor-location
-    /// units (the outermost sensors at ±1). `None` when the leg did not drive.
+    /// controller's `δ` lies from the `δ` an ideal array (no creep, hysteresis or noise) with
+    /// ideal neutral offsets would give for the same pressures and the profile's `α`, in
+    /// sensor-location units (the outermost sensors at ±1). `None` when the leg did not drive.
     pub direction_error: Option<f64>,
 }
 

@@ -90,21 +90,16 @@ impl FsrArray {
             .collect()
     }
 
-    /// The conductance (µS) each sensor would read now, without noise or hysteresis, under a
-    /// rider resting upright with `total` newtons centred on the array: what a neutral
-    /// calibration made now would take as offsets (the sensors' creep as it stands).
-    pub fn resting_conductances(&self, total: f64) -> Vec<f64> {
-        self.forces(total, 0.0)
+    /// What ideal sensors would give for `forces` beyond a rider resting upright with
+    /// `rest_total` newtons: each sensor's conductance per newton (its sensitivity, no creep,
+    /// hysteresis or noise) times the force beyond its resting force, at least 0. These are the
+    /// offset-corrected conductances of a perfect array with perfect neutral offsets.
+    pub fn ideal_lambda(&self, forces: &[f64], rest_total: f64) -> Vec<f64> {
+        forces
             .iter()
-            .enumerate()
-            .map(|(i, &f)| {
-                let creep = if self.p.creep {
-                    1.0 + self.p.creep_per_decade * (1.0 + self.loaded_for[i]).log10()
-                } else {
-                    1.0
-                };
-                (self.p.us_per_n * self.sensitivity[i] * f * creep).max(0.0)
-            })
+            .zip(self.forces(rest_total, 0.0))
+            .zip(&self.sensitivity)
+            .map(|((f, rest), k)| (self.p.us_per_n * k * (f - rest)).max(0.0))
             .collect()
     }
 

@@ -478,9 +478,7 @@ pub fn run_with(
                         if o.state == State::Driving
                             && let (Some(d), Some(p)) = (o.delta, &out.profile)
                         {
-                            let rest = fsr.resting_conductances(world.fsr.rest_force_n);
-                            let lambda: Vec<f64> =
-                                g.iter().zip(&rest).map(|(g, r)| (g - r).max(0.0)).collect();
+                            let lambda = fsr.ideal_lambda(&forces, world.fsr.rest_force_n);
                             if let Contact::At { delta } = centre_of_pressure(
                                 &lambda,
                                 &p.calibration.alpha,
