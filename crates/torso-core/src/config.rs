@@ -474,10 +474,10 @@ impl Default for OneEuroSection {
     }
 }
 
-/// `[mapping.stop_assist]`: when the demanded magnitude falls, the EMA follows with
-/// `fall_tau_s` instead of `smoothing_tau_s`; once `θ_b` has stayed in the dead zone for
-/// `zero_after_s`, the smoothed command is exactly zero. The supervisor's deceleration limits
-/// still act last.
+/// `[mapping.stop_assist]`: when the demanded magnitude falls below `fall_threshold` of the
+/// command, the EMA follows with `fall_tau_s` instead of `smoothing_tau_s`; once `θ_b` has
+/// stayed in the dead zone for `zero_after_s`, the smoothed command is exactly zero. The
+/// supervisor's deceleration limits still act last.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
@@ -488,6 +488,10 @@ pub struct StopAssistSection {
     pub fall_tau_s: f64,
     /// Time in the dead zone after which the smoothed command is zero (s).
     pub zero_after_s: f64,
+    /// The fast fall acts when the demanded magnitude is below this fraction of the command's,
+    /// in `(0, 1]`; smaller decreases are corrections and keep `smoothing_tau_s`. At 1 every
+    /// decrease is followed fast, which biases a fluctuating demand low (slower spins).
+    pub fall_threshold: f64,
 }
 
 impl Default for StopAssistSection {
@@ -496,6 +500,7 @@ impl Default for StopAssistSection {
             enabled: false,
             fall_tau_s: 0.015,
             zero_after_s: 0.05,
+            fall_threshold: 1.0,
         }
     }
 }
@@ -653,6 +658,8 @@ pub struct StopAssist {
     pub fall_tau_s: f64,
     /// Time in the dead zone after which the smoothed command is zero (s).
     pub zero_after_s: f64,
+    /// Fraction of the command below which a falling demand is a stop.
+    pub fall_threshold: f64,
 }
 
 /// A drive profile in force (see [`DriveProfileSection`]).
@@ -974,6 +981,12 @@ impl DeviceConfig {
             "a time from 0 to 5 s",
             a.zero_after_s,
         )?;
+        check(
+            a.fall_threshold.is_finite() && a.fall_threshold > 0.0 && a.fall_threshold <= 1.0,
+            "mapping.stop_assist.fall_threshold",
+            "a fraction in (0, 1]",
+            a.fall_threshold,
+        )?;
 
         let s = &self.safety;
         check(
@@ -1154,6 +1167,7 @@ impl DeviceConfig {
             stop_assist: m.stop_assist.enabled.then_some(StopAssist {
                 fall_tau_s: m.stop_assist.fall_tau_s,
                 zero_after_s: m.stop_assist.zero_after_s,
+                fall_threshold: m.stop_assist.fall_threshold,
             }),
             backward_turn_max_radps: m.backward_turning.then_some(m.backward_turn_max_radps),
             drive_profiles,

@@ -340,7 +340,7 @@ impl Controller {
         );
         let mut smoother = Smoother::new(device.smoothing, device.smoothing_tau_s);
         if let Some(a) = device.stop_assist {
-            smoother = smoother.with_fall_tau(a.fall_tau_s);
+            smoother = smoother.with_fall_tau(a.fall_tau_s, a.fall_threshold);
         }
         let gestures = match device.drive_profiles.first() {
             None => GestureDetector::new(),

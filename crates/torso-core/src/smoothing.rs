@@ -121,7 +121,7 @@ pub const FIR_NEW_WEIGHT: f64 = 0.1;
 pub struct Smoother {
     mode: SmoothingMode,
     tau_s: f64,
-    fall_tau_s: Option<f64>,
+    fall: Option<(f64, f64)>,
     out: [f64; 2],
     prev_in: [f64; 2],
 }
@@ -132,17 +132,23 @@ impl Smoother {
         Smoother {
             mode,
             tau_s,
-            fall_tau_s: None,
+            fall: None,
             out: [0.0; 2],
             prev_in: [0.0; 2],
         }
     }
 
-    /// The stop assist: with [`SmoothingMode::Ema`], a component whose magnitude falls (or
-    /// whose sign changes) follows with `fall_tau_s` instead of `τ`. Other modes are unchanged
-    /// (`none` and `one_euro` pass the command through, `fir` is the literal two-tap).
-    pub fn with_fall_tau(mut self, fall_tau_s: f64) -> Self {
-        self.fall_tau_s = Some(fall_tau_s);
+    /// The stop assist: with [`SmoothingMode::Ema`], a component whose demanded magnitude
+    /// falls below `threshold` times the filter's output (or whose sign changes) follows with
+    /// `fall_tau_s` instead of `τ`. Other modes are unchanged (`none` and `one_euro` pass the
+    /// command through, `fir` is the literal two-tap).
+    ///
+    /// The threshold keeps the filter unbiased under a fluctuating demand: were every small
+    /// decrease followed faster than every increase, a trembling demand would come out lower on
+    /// average (a slower spin, a slower cruise). Only a demand that drops well below the
+    /// command, as when the rider returns to the dead zone, is a stop.
+    pub fn with_fall_tau(mut self, fall_tau_s: f64, threshold: f64) -> Self {
+        self.fall = Some((fall_tau_s, threshold));
         self
     }
 
@@ -166,10 +172,13 @@ impl Smoother {
             SmoothingMode::Ema => {
                 let a = 1.0 - libm::exp(-dt_s / self.tau_s);
                 for k in 0..2 {
-                    let falling = input[k] * self.out[k] < 0.0
-                        || libm::fabs(input[k]) < libm::fabs(self.out[k]);
-                    let a = match self.fall_tau_s {
-                        Some(fall) if falling => 1.0 - libm::exp(-dt_s / fall),
+                    let a = match self.fall {
+                        Some((fall, threshold))
+                            if input[k] * self.out[k] < 0.0
+                                || libm::fabs(input[k]) < threshold * libm::fabs(self.out[k]) =>
+                        {
+                            1.0 - libm::exp(-dt_s / fall)
+                        }
                         _ => a,
                     };
                     self.out[k] += a * (input[k] - self.out[k]);
@@ -272,7 +281,7 @@ mod tests {
 
     #[test]
     fn stop_assist_falls_faster_than_it_rises() {
-        let mut s = Smoother::new(SmoothingMode::Ema, 0.0949).with_fall_tau(0.03);
+        let mut s = Smoother::new(SmoothingMode::Ema, 0.0949).with_fall_tau(0.03, 0.5);
         let rise = steps_to_63(&mut s, 0.0, 1.0);
         let fall = steps_to_63(&mut s, 1.0, 0.0);
         // τ = 0.0949 s rises in about 10 steps of 10 ms; τ = 0.03 s falls in about 3.
@@ -283,6 +292,18 @@ mod tests {
         assert!(rev < rise, "{rev} vs {rise}");
         let neg_fall = steps_to_63(&mut s, -1.0, 0.0);
         assert_eq!(neg_fall, fall);
+        // A small decrease (to 0.8 of the command) is a correction, not a stop: the paper's
+        // time constant, so a trembling demand is not biased low.
+        let small = steps_to_63(&mut s, 1.0, 0.8);
+        assert_eq!(small, rise, "{small} vs {rise}");
+        let mut wobble = Smoother::new(SmoothingMode::Ema, 0.0949).with_fall_tau(0.03, 0.5);
+        let mut plain = Smoother::new(SmoothingMode::Ema, 0.0949);
+        wobble.reset_to(1.0, 0.0);
+        plain.reset_to(1.0, 0.0);
+        for k in 0..200 {
+            let x = if k % 10 < 5 { 1.1 } else { 0.9 };
+            assert_eq!(wobble.step(x, 0.0, 0.01), plain.step(x, 0.0, 0.01));
+        }
         // Without the stop assist both edges take the same time.
         let mut plain = Smoother::new(SmoothingMode::Ema, 0.0949);
         assert_eq!(

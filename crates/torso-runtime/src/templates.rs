@@ -68,12 +68,15 @@ beta = 5.0                  # cutoff increase per unit/s of rate: higher = less 
 d_cutoff_hz = 1.0           # cutoff of the rate estimate (Hz)
 
 [mapping.stop_assist]
-# Stop assist (off by default): a falling command follows with fall_tau_s instead of
-# smoothing_tau_s (ema), and once theta_b has been in the dead zone for zero_after_s the command
-# asked for is exactly zero. The deceleration limits below still apply.
+# Stop assist (off by default): when the demanded magnitude drops below fall_threshold of the
+# command, it follows with fall_tau_s instead of smoothing_tau_s (ema), and once theta_b has been
+# in the dead zone for zero_after_s the command asked for is exactly zero. The deceleration
+# limits below still apply.
 enabled = false
 fall_tau_s = 0.015          # time constant of a falling magnitude (s), <= smoothing_tau_s
 zero_after_s = 0.05         # time in the dead zone before the command is zero (s)
+fall_threshold = 1.0        # a demand below this fraction of the command is a stop, in (0, 1]
+                            # (1: every decrease; lower keeps small corrections at the EMA's tau)
 
 # Drive profiles (none by default: the limits above, as in the paper). Each is a named speed and
 # acceleration set at or below v_max_mps, w_max_radps and safety.max_accel_mps2; the first is in

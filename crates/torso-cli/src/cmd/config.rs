@@ -95,8 +95,8 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
             }
             match d.stop_assist {
                 Some(a) => println!(
-                    "  stop assist: on; a falling command follows with tau {} s, zero after {} s in the dead zone (decel limits still apply)",
-                    a.fall_tau_s, a.zero_after_s
+                    "  stop assist: on; a demand below {} of the command follows with tau {} s, zero after {} s in the dead zone (decel limits still apply)",
+                    a.fall_threshold, a.fall_tau_s, a.zero_after_s
                 ),
                 None => println!("  stop assist: off"),
             }

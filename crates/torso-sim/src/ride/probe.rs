@@ -162,8 +162,12 @@ mod tests {
         let none = stop_delay(&d).unwrap();
         // Without smoothing: the bend falls through P until the dead zone at 90 °/s, and the
         // command follows within the 2 m/s² deceleration limit (1 m/s in 0.5 s at most).
-        let to_dead_zone = (d.theta_fm_default + 2f64.to_radians() - d.thresholds.ft) / LEAN_RATE_RADPS;
-        assert!(none <= to_dead_zone + d.v_max / d.safety.max_decel_mps2 + 0.02, "{none}");
+        let to_dead_zone =
+            (d.theta_fm_default + 2f64.to_radians() - d.thresholds.ft) / LEAN_RATE_RADPS;
+        assert!(
+            none <= to_dead_zone + d.v_max / d.safety.max_decel_mps2 + 0.02,
+            "{none}"
+        );
         assert!(none >= to_dead_zone - 0.02, "{none}");
         // The paper's EMA only approaches zero (to within 1e-6 after ~1.3 s): a longer stop.
         assert!(ema > none + 0.5, "{ema} vs {none}");

@@ -444,8 +444,8 @@ fn mean_sd(v: &[f64]) -> serde_json::Value {
     }
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
-    let sd = (v.len() > 1)
-        .then(|| (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
+    let sd =
+        (v.len() > 1).then(|| (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
     serde_json::json!({"mean": m, "sd": sd, "n": v.len()})
 }
 
@@ -460,6 +460,8 @@ fn compare_option(
 ) -> Result<()> {
     let mut variants = serde_json::Map::new();
     let mut lines = String::new();
+    let mut baseline: Option<summary::Report> = None;
+    let mut base_drift: Option<Vec<Option<f64>>> = None;
     for (name, on) in [("off", false), ("on", true)] {
         let d = variant(file, key, on)
             .validate()
@@ -485,6 +487,13 @@ fn compare_option(
         v.insert("stop_delay_s".into(), stop.into());
         v.insert("interfaces".into(), json["interfaces"].clone());
         v.insert("wilcoxon".into(), json["wilcoxon"].clone());
+        if let Some(base) = &baseline {
+            v.insert("torso_vs_off".into(), report.paired(base, "torso"));
+            lines.push_str(&format!(
+                "{label} minus off, torso, paired by rider:\n{}",
+                report.paired_table(base, "torso")
+            ));
+        }
         if key == CompareArg::Drift {
             let drift = drift_sessions(world, &d, profile, specs, &format!("{label} (drift)"));
             let ends: Vec<f64> = drift.iter().filter_map(|o| o.end).collect();
@@ -503,6 +512,30 @@ fn compare_option(
                 sum(|o| o.safety_stops),
                 sum(|o| usize::from(o.abandoned)),
             ));
+            let this: Vec<Option<f64>> = drift.iter().map(|o| o.end).collect();
+            if let Some(base) = &base_drift {
+                let (x, y): (Vec<f64>, Vec<f64>) =
+                    this.iter().zip(base).filter_map(|(a, b)| a.zip(*b)).unzip();
+                let n = x.len();
+                let diff = x.iter().zip(&y).map(|(a, b)| a - b).sum::<f64>() / n.max(1) as f64;
+                let p = torso_eval::wilcoxon::wilcoxon_paired(
+                    &x,
+                    &y,
+                    torso_eval::wilcoxon::Options::default(),
+                )
+                .ok()
+                .map(|r| r.pvalue)
+                .filter(|p| p.is_finite());
+                lines.push_str(&format!(
+                    "{label} minus off: direction error at the end {diff:+.4} over {n} riders, p {}\n",
+                    p.map_or("-".to_string(), |p| format!("{p:.4}"))
+                ));
+                v.insert(
+                    "direction_error_end_vs_off".into(),
+                    serde_json::json!({"mean_diff": diff, "n": n, "pvalue": p}),
+                );
+            }
+            base_drift.get_or_insert(this);
             v.insert("direction_error_end".into(), end);
             v.insert("direction_error_first".into(), mean_sd(&firsts));
             v.insert(
@@ -518,6 +551,7 @@ fn compare_option(
             );
         }
         variants.insert(name.into(), serde_json::Value::Object(v));
+        baseline.get_or_insert(report);
     }
     match a.format {
         Format::Json => println!(

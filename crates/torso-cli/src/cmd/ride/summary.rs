@@ -238,6 +238,60 @@ impl Report {
         }
     }
 
+    /// Variant against baseline for one interface: per metric, the mean of the per-rider
+    /// differences `self − base` over the riders present in both, and the Wilcoxon signed-rank
+    /// p-value of those pairs (`null` where fewer than two riders pair up or every pair ties).
+    pub fn paired(&self, base: &Report, iface: &str) -> Value {
+        let mut out = serde_json::Map::new();
+        for (key, metric, _) in METRICS {
+            let (Some(a), Some(b)) = (
+                self.values.get(iface).and_then(|m| m.get(metric)),
+                base.values.get(iface).and_then(|m| m.get(metric)),
+            ) else {
+                continue;
+            };
+            let (x, y): (Vec<f64>, Vec<f64>) = a
+                .iter()
+                .filter_map(|(p, v)| b.get(p).map(|w| (*v, *w)))
+                .unzip();
+            if x.is_empty() {
+                continue;
+            }
+            let diff = x.iter().zip(&y).map(|(a, b)| a - b).sum::<f64>() / x.len() as f64;
+            let p = wilcoxon_paired(&x, &y, Options::default())
+                .ok()
+                .map(|r| r.pvalue)
+                .filter(|p| p.is_finite());
+            out.insert(
+                key.into(),
+                json!({"mean_diff": diff, "n": x.len(), "pvalue": p}),
+            );
+        }
+        Value::Object(out)
+    }
+
+    /// The printed lines of [`Self::paired`].
+    pub fn paired_table(&self, base: &Report, iface: &str) -> String {
+        let j = self.paired(base, iface);
+        let mut s = String::new();
+        for (key, metric, unit) in METRICS {
+            let v = &j[key];
+            let (Some(d), Some(n)) = (v["mean_diff"].as_f64(), v["n"].as_u64()) else {
+                continue;
+            };
+            let name = if unit.is_empty() {
+                metric.to_string()
+            } else {
+                format!("{metric} ({unit})")
+            };
+            let p = v["pvalue"]
+                .as_f64()
+                .map_or("-".to_string(), |p| format!("{p:.4}"));
+            s.push_str(&format!("  {name:<22}{d:>+12.4} over {n} riders, p {p}\n"));
+        }
+        s
+    }
+
     /// The JSON summary.
     pub fn json(&self) -> Value {
         let mut interfaces = serde_json::Map::new();
