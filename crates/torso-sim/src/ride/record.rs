@@ -99,7 +99,8 @@ pub struct LegRecord {
     pub moved_m: f64,
     /// The rider meant to stand still throughout.
     pub still: bool,
-    /// Torso: the mean direction error over the leg's driving steps with contact: how far the
+    /// Torso, in legs that follow a path or spin: the mean direction error over the leg's
+    /// driving steps with contact: how far the
     /// controller's `δ` lies from the `δ` an ideal array (no creep, hysteresis or noise) with
     /// ideal neutral offsets would give for the same pressures and the profile's `α`, in
     /// sensor-location units (the outermost sensors at ±1). `None` when the leg did not drive.
@@ -154,7 +155,8 @@ impl Session {
             .collect()
     }
 
-    /// The direction error of the last leg that drove (see [`LegRecord::direction_error`]).
+    /// The direction error of the last leg that drove along a path or spun (see
+    /// [`LegRecord::direction_error`]); in the drift task, the last lap.
     pub fn direction_error_end(&self) -> Option<f64> {
         self.legs.iter().rev().find_map(|l| l.direction_error)
     }

@@ -176,6 +176,8 @@ pub fn run_with(
         let mut cal_phase = 0u8;
         let mut cal_wait = t + 1.0;
         let still = matches!(leg, Leg::Still { .. });
+        // The direction error is scored where the rider means to drive.
+        let scored = matches!(leg, Leg::Follow { .. } | Leg::Spin { .. });
         if let Leg::Place { pose } = leg {
             vehicle.place(pose);
             out.legs.push(LegRecord {
@@ -475,7 +477,8 @@ pub fn run_with(
                         if let Some(n) = &o.notice {
                             out.events.push((t, n.to_string()));
                         }
-                        if o.state == State::Driving
+                        if scored
+                            && o.state == State::Driving
                             && let (Some(d), Some(p)) = (o.delta, &out.profile)
                         {
                             let lambda = fsr.ideal_lambda(&forces, world.fsr.rest_force_n);

@@ -517,7 +517,7 @@ fn compare_option(
                 let (x, y): (Vec<f64>, Vec<f64>) =
                     this.iter().zip(base).filter_map(|(a, b)| a.zip(*b)).unzip();
                 let n = x.len();
-                let diff = x.iter().zip(&y).map(|(a, b)| a - b).sum::<f64>() / n.max(1) as f64;
+                let d = summary::paired_diffs(&x, &y);
                 let p = torso_eval::wilcoxon::wilcoxon_paired(
                     &x,
                     &y,
@@ -527,12 +527,16 @@ fn compare_option(
                 .map(|r| r.pvalue)
                 .filter(|p| p.is_finite());
                 lines.push_str(&format!(
-                    "{label} minus off: direction error at the end {diff:+.4} over {n} riders, p {}\n",
+                    "{label} minus off: direction error at the end: mean {:+.4}, median {:+.4}, lower for {} of {n} riders, p {}\n",
+                    d.mean,
+                    d.median,
+                    d.below,
                     p.map_or("-".to_string(), |p| format!("{p:.4}"))
                 ));
                 v.insert(
                     "direction_error_end_vs_off".into(),
-                    serde_json::json!({"mean_diff": diff, "n": n, "pvalue": p}),
+                    serde_json::json!({"mean_diff": d.mean, "median_diff": d.median,
+                                       "below_zero": d.below, "n": n, "pvalue": p}),
                 );
             }
             base_drift.get_or_insert(this);

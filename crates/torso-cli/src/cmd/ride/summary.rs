@@ -154,6 +154,33 @@ const TESTS: [(&str, &str); 6] = [
     ("transfer_time", "T_transfer"),
 ];
 
+/// Summary of per-rider differences `x − y`.
+pub struct PairedDiffs {
+    /// Mean difference.
+    pub mean: f64,
+    /// Median difference.
+    pub median: f64,
+    /// How many differences are below zero.
+    pub below: usize,
+}
+
+/// The mean, median and count below zero of `x − y` (pairs in order; empty gives NaN).
+pub fn paired_diffs(x: &[f64], y: &[f64]) -> PairedDiffs {
+    let mut d: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - b).collect();
+    d.sort_by(f64::total_cmp);
+    let n = d.len();
+    let median = match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => d[n / 2],
+        _ => 0.5 * (d[n / 2 - 1] + d[n / 2]),
+    };
+    PairedDiffs {
+        mean: d.iter().sum::<f64>() / n as f64,
+        median,
+        below: d.iter().filter(|v| **v < 0.0).count(),
+    }
+}
+
 /// The comparison of the interfaces.
 pub struct Report {
     /// Per interface: metric → rider → value.
@@ -238,9 +265,10 @@ impl Report {
         }
     }
 
-    /// Variant against baseline for one interface: per metric, the mean of the per-rider
-    /// differences `self − base` over the riders present in both, and the Wilcoxon signed-rank
-    /// p-value of those pairs (`null` where fewer than two riders pair up or every pair ties).
+    /// Variant against baseline for one interface: per metric, the mean and the median of the
+    /// per-rider differences `self − base` over the riders present in both, how many of them
+    /// are below zero, and the Wilcoxon signed-rank p-value of those pairs (`null` where it is
+    /// undefined, e.g. every pair ties).
     pub fn paired(&self, base: &Report, iface: &str) -> Value {
         let mut out = serde_json::Map::new();
         for (key, metric, _) in METRICS {
@@ -257,14 +285,15 @@ impl Report {
             if x.is_empty() {
                 continue;
             }
-            let diff = x.iter().zip(&y).map(|(a, b)| a - b).sum::<f64>() / x.len() as f64;
+            let d = paired_diffs(&x, &y);
             let p = wilcoxon_paired(&x, &y, Options::default())
                 .ok()
                 .map(|r| r.pvalue)
                 .filter(|p| p.is_finite());
             out.insert(
                 key.into(),
-                json!({"mean_diff": diff, "n": x.len(), "pvalue": p}),
+                json!({"mean_diff": d.mean, "median_diff": d.median, "below_zero": d.below,
+                       "n": x.len(), "pvalue": p}),
             );
         }
         Value::Object(out)
@@ -276,9 +305,14 @@ impl Report {
         let mut s = String::new();
         for (key, metric, unit) in METRICS {
             let v = &j[key];
-            let (Some(d), Some(n)) = (v["mean_diff"].as_f64(), v["n"].as_u64()) else {
+            let (Some(d), Some(med), Some(n)) = (
+                v["mean_diff"].as_f64(),
+                v["median_diff"].as_f64(),
+                v["n"].as_u64(),
+            ) else {
                 continue;
             };
+            let below = v["below_zero"].as_u64().unwrap_or(0);
             let name = if unit.is_empty() {
                 metric.to_string()
             } else {
@@ -287,7 +321,9 @@ impl Report {
             let p = v["pvalue"]
                 .as_f64()
                 .map_or("-".to_string(), |p| format!("{p:.4}"));
-            s.push_str(&format!("  {name:<22}{d:>+12.4} over {n} riders, p {p}\n"));
+            s.push_str(&format!(
+                "  {name:<22} mean {d:>+10.4}, median {med:>+10.4}, lower for {below} of {n} riders, p {p}\n"
+            ));
         }
         s
     }
