@@ -66,6 +66,55 @@ fn config_check_names_file_key_and_expectation() {
 }
 
 #[test]
+fn config_check_explains_the_options_beyond_the_paper() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = write(dir.path(), "plain.toml", "");
+    let out = text(&torso(&["config", "check", &plain], "").stdout);
+    for line in [
+        "stop assist: off",
+        "backward turning: off",
+        "drive profiles: none",
+        "offset tracking: off",
+    ] {
+        assert!(out.contains(line), "{line}: {out}");
+    }
+    let cfg = write(
+        dir.path(),
+        "on.toml",
+        "[fsr.offset_tracking]\nenabled = true\n\n[mapping]\nsmoothing = \"one_euro\"\n\
+         backward_turning = true\n\n[mapping.stop_assist]\nenabled = true\n\n\
+         [[mapping.drive_profiles]]\nname = \"indoor\"\nv_max_mps = 0.4\nw_max_radps = 0.5\n\
+         max_accel_mps2 = 0.5\n",
+    );
+    let o = torso(&["config", "check", &cfg], "");
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    for line in [
+        "one euro: theta_b and delta filtered, cutoff 1 Hz at rest + 5 Hz per unit/s",
+        "stop assist: on; a demand below 1 of the command follows with tau 0.015 s, zero after 0.05 s",
+        "backward turning: on, at most 0.3 rad/s while reversing",
+        "drive profiles: 1 indoor (0.4 m/s, 0.5 rad/s, 0.5 m/s^2); indoor in force at start-up, a 3 s button hold",
+        "offset tracking: on; after 5 s at rest",
+    ] {
+        assert!(out.contains(line), "{line}: {out}");
+    }
+    // A profile faster than the device is refused, naming the key.
+    let bad = write(
+        dir.path(),
+        "fast.toml",
+        "[[mapping.drive_profiles]]\nname = \"x\"\nv_max_mps = 1.2\nw_max_radps = 0.5\n\
+         max_accel_mps2 = 0.5\n",
+    );
+    let err = text(&torso(&["config", "check", &bad], "").stderr);
+    assert!(
+        err.contains("fast.toml")
+            && err.contains("drive_profiles[0].v_max_mps")
+            && err.contains("1.2"),
+        "{err}"
+    );
+}
+
+#[test]
 fn map_follows_the_spec_on_known_inputs() {
     let input = concat!(
         "{\"theta_b_deg\": 30.0, \"lambda_us\": [0, 0, 50, 0, 0]}\n",

@@ -258,6 +258,103 @@ fn compare_smoothing_reports_delay_per_variant() {
 }
 
 #[test]
+fn compare_options_report_off_and_on_with_paired_differences() {
+    let d = tempfile::tempdir().expect("tmp");
+    for key in ["stop-assist", "one-euro"] {
+        let o = ride(
+            d.path(),
+            &[
+                "--riders",
+                "2",
+                "--task",
+                "stop",
+                "--compare",
+                key,
+                "--format",
+                "json",
+            ],
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).expect("json");
+        assert_eq!(v["compare"], key);
+        let (off, on) = (&v["variants"]["off"], &v["variants"]["on"]);
+        for x in [off, on] {
+            assert_eq!(x["interfaces"]["torso"]["riders"], 2, "{v}");
+            assert!(x["command_delay_s"].as_f64().is_some(), "{v}");
+            assert!(x["interfaces"]["torso"]["safety_stops"].is_u64(), "{v}");
+        }
+        // Both options stop sooner than the paper's EMA, which only approaches zero.
+        let stop = |x: &serde_json::Value| x["stop_delay_s"].as_f64().expect("stop delay");
+        assert!(stop(on) < stop(off) - 0.3, "{key}: {v}");
+        let paired = &on["torso_vs_off"]["stop_overshoot_m"];
+        assert_eq!(paired["n"], 2, "{v}");
+        assert!(paired["mean_diff"].as_f64().is_some(), "{v}");
+        assert!(off.get("torso_vs_off").is_none());
+        // The joystick does not change.
+        assert_eq!(off["interfaces"]["joystick"], on["interfaces"]["joystick"]);
+    }
+    // The filter alone responds sooner with the One Euro filter than with the paper's EMA.
+    let o = ride(
+        d.path(),
+        &[
+            "--riders",
+            "1",
+            "--task",
+            "stop",
+            "--compare",
+            "one-euro",
+            "--format",
+            "json",
+        ],
+    );
+    let v: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).expect("json");
+    let delay = |k: &str| v["variants"][k]["smoothing_delay_s"].as_f64().expect(k);
+    assert!(delay("on") < delay("off") - 0.05, "{v}");
+}
+
+#[test]
+fn compare_drift_reports_the_direction_error_at_the_end_of_a_long_session() {
+    let d = tempfile::tempdir().expect("tmp");
+    let world = d.path().join("ride.toml");
+    std::fs::write(&world, "[tasks]\ndrift_duration_s = 300.0\n").expect("write");
+    let w = world.to_string_lossy().into_owned();
+    let o = ride(
+        d.path(),
+        &[
+            "--riders",
+            "1",
+            "--task",
+            "stop",
+            "--compare",
+            "drift",
+            "--world",
+            &w,
+            "--format",
+            "json",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).expect("json");
+    assert_eq!(v["compare"], "drift");
+    for k in ["off", "on"] {
+        let x = &v["variants"][k];
+        let end = x["direction_error_end"]["mean"]
+            .as_f64()
+            .expect("direction_error_end");
+        assert!(end > 0.0 && end < 0.2, "{v}");
+        assert_eq!(x["direction_error_end"]["n"], 1, "{v}");
+        assert!(x["drift_session"]["duration_s"].as_f64().expect("duration") >= 300.0);
+    }
+    let adjusted = |k: &str| v["variants"][k]["drift_session"]["offset_adjustments"].as_u64();
+    assert_eq!(adjusted("off"), Some(0), "{v}");
+    assert!(adjusted("on") > Some(0), "{v}");
+    assert_eq!(
+        v["variants"]["on"]["direction_error_end_vs_off"]["n"], 1,
+        "{v}"
+    );
+}
+
+#[test]
 fn a_sessions_folder_it_did_not_write_is_left_alone() {
     let d = tempfile::tempdir().expect("tmp");
     let mine = d.path().join("sessions").join("notes.txt");

@@ -249,3 +249,48 @@ fn calibration_recovers_the_sensor_sensitivities() {
         - array.sensitivity.iter().cloned().fold(f64::MAX, f64::min);
     assert!(spread > 0.03, "{:?}", array.sensitivity);
 }
+
+/// The drift task (laps and rests for `duration` s, FSR creep on) of rider 0 of seed 1.
+fn drift_session(duration: f64, tracking: bool, creep: bool) -> Session {
+    let mut w = World::default();
+    w.fsr.creep = creep;
+    w.tasks.drift_duration_s = duration;
+    let mut c = DeviceConfig::default();
+    c.fsr.offset_tracking.enabled = tracking;
+    let d = c.validate().expect("device");
+    run(&w, &d, &spec(&w, 1, 0, Interface::Torso, Task::Drift), None)
+}
+
+fn lap_errors(s: &Session) -> Vec<f64> {
+    s.legs
+        .iter()
+        .filter(|l| l.label.starts_with("lap"))
+        .filter_map(|l| l.direction_error)
+        .collect()
+}
+
+#[test]
+fn fsr_creep_grows_the_direction_error_and_offset_tracking_takes_it_out() {
+    let plain = drift_session(600.0, false, true);
+    assert!(plain.abandoned.is_none(), "{:?}", plain.abandoned);
+    let laps = lap_errors(&plain);
+    assert!(laps.len() >= 4, "{laps:?}");
+    let (first, last) = (laps[0], laps[laps.len() - 1]);
+    // Creep raises the resting readings above the offsets taken at the start.
+    assert!(last > first * 1.15, "without tracking: {laps:?}");
+    let tracked = drift_session(600.0, true, true);
+    let end = tracked.direction_error_end().expect("end");
+    assert!(end < last * 0.85, "tracking {end} vs {last}");
+    assert!(
+        tracked
+            .events
+            .iter()
+            .any(|e| e.1.starts_with("FSR offsets followed drift")),
+        "{:?}",
+        tracked.events
+    );
+    // Without creep there is little to take out: the error stays where it started.
+    let steady = lap_errors(&drift_session(600.0, false, false));
+    let (a, b) = (steady[0], steady[steady.len() - 1]);
+    assert!((b - a).abs() < 0.15 * a, "{steady:?}");
+}
