@@ -91,7 +91,7 @@ fn config_check_explains_the_options_beyond_the_paper() {
     let out = text(&o.stdout);
     for line in [
         "one euro: theta_b and delta filtered, cutoff 1 Hz at rest + 5 Hz per unit/s",
-        "stop assist: on; a demand below 1 of the command follows with tau 0.015 s, zero after 0.05 s",
+        "stop assist: on; a falling demand follows with tau 0.015 s, zero after 0.05 s",
         "backward turning: on, at most 0.3 rad/s while reversing",
         "drive profiles: 1 indoor (0.4 m/s, 0.5 rad/s, 0.5 m/s^2); indoor in force at start-up, a 3 s button hold",
         "offset tracking: on; after 5 s at rest",

@@ -95,8 +95,14 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
             }
             match d.stop_assist {
                 Some(a) => println!(
-                    "  stop assist: on; a demand below {} of the command follows with tau {} s, zero after {} s in the dead zone (decel limits still apply)",
-                    a.fall_threshold, a.fall_tau_s, a.zero_after_s
+                    "  stop assist: on; {} follows with tau {} s, zero after {} s in the dead zone (decel limits still apply)",
+                    if a.fall_threshold >= 1.0 {
+                        "a falling demand".to_string()
+                    } else {
+                        format!("a demand below {} x the command", a.fall_threshold)
+                    },
+                    a.fall_tau_s,
+                    a.zero_after_s
                 ),
                 None => println!("  stop assist: off"),
             }
