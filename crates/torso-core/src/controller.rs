@@ -516,12 +516,11 @@ impl Controller {
 
     /// Runs one control step at the caller's time `t` (seconds).
     ///
-    /// The stages run in this order, each in its own method: take in the samples
-    /// ([`Self::take_in`]), the bending angle and rate ([`Self::bending`]), the mapping and
-    /// smoothing ([`Self::map_and_smooth`]), gestures and calibration
-    /// ([`Self::gestures_and_calibration`]), and supervision ([`Self::supervise`]), which has the
-    /// last word on the command; then offset tracking ([`Self::track_offsets`]), which only
-    /// acts at rest and changes what the next step sees.
+    /// The stages run in this order, each in its own (private) method: take in the samples
+    /// (`take_in`), the bending angle and rate (`bending`), the mapping and smoothing
+    /// (`map_and_smooth`), gestures and calibration (`gestures_and_calibration`), and
+    /// supervision (`supervise`), which has the last word on the command; then offset tracking
+    /// (`track_offsets`), which only acts at rest and changes what the next step sees.
     pub fn step(&mut self, inp: &Inputs<'_>, t: f64) -> Output {
         let tick = self.clock.tick(t);
         let intake = self.take_in(inp, tick.now);
