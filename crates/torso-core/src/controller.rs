@@ -6,23 +6,38 @@
 //! staleness is visible) and the button, e-stop and reset levels; time is the caller's
 //! timestamp (any origin). The output carries the command and every internal for logging and
 //! display.
+//!
+//! Beyond the paper, each behind a configuration switch that is off by default: the One Euro
+//! filter on `θ_b` and `δ` (stage 3), the stop assist (stage 3), drive profiles selected by a
+//! button hold at rest (stage 4), backward turning (in the mapping) and drift-free FSR offsets
+//! (stage 6, after supervision, so it sees the state the supervisor decided). What they do is
+//! reported in [`Output::notice`].
 
 use crate::bend::Quat;
-use crate::calibration::{Cue, DirectionCalibration, NeutralCalibration, Rejection};
-use crate::config::{ConfigError, Device};
+use crate::calibration::{ANNOUNCE_S, Cue, DirectionCalibration, NeutralCalibration, Rejection};
+use crate::config::{ConfigError, Device, DriveProfile, MAX_PROFILE_NAME};
 use crate::cop::{Contact, centre_of_pressure};
 use crate::fsr::{Reading, offset_corrected};
 use crate::gesture::{Gesture, GestureDetector};
-use crate::mapping::Mapping;
+use crate::mapping::{MapOutput, Mapping};
 use crate::profile::{CalibrationSection, ProfileFile};
-use crate::smoothing::Smoother;
-use crate::supervisor::{Conditions, Rule, State, Supervisor};
-use crate::timing::StepClock;
+use crate::smoothing::{OneEuro, Smoother, SmoothingMode};
+use crate::supervisor::{Conditions, Decision, Rule, State, Supervisor};
+use crate::timing::{StepClock, Tick};
 use crate::{Channels, MAX_FSRS, deg_from_rad};
 
 /// The bending rate (SAF-3) is measured over at least this much time (s): two bar samples at
 /// 100 Hz.
 pub const RATE_WINDOW_S: f64 = 0.02;
+
+/// Offset tracking changes smaller than this (µS) on every channel are not made (and not
+/// reported): the offsets have already caught up.
+pub const MIN_ADJUSTMENT_US: f64 = 1e-3;
+
+/// Offset tracking asks for a neutral calibration only after this many steady resting stretches
+/// in a row lay beyond the bounds (a single one is more likely a resting posture off the neutral
+/// one than drift).
+pub const NEUTRAL_REQUEST_STRETCHES: u32 = 3;
 
 /// Quaternions whose norm is off by more than this fraction are implausible (SAF-5).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 0.1;
@@ -74,6 +89,77 @@ pub enum CalibrationEvent {
     Rejected(CalibrationKind, Rejection),
 }
 
+/// Something beyond calibration that happened this step, for the log and the display.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Notice {
+    /// A hold at rest selected this drive profile.
+    DriveProfile {
+        /// Its index (0-based, in configuration order).
+        index: u8,
+        /// Its name.
+        name: heapless::String<MAX_PROFILE_NAME>,
+    },
+    /// A hold asked for the next drive profile while the device was not at rest: refused,
+    /// the profile in force stays.
+    DriveProfileRefused {
+        /// The state the device was in.
+        state: State,
+    },
+    /// Offset tracking moved the FSR offsets toward the resting reading.
+    OffsetsAdjusted {
+        /// The channel (0-based) that moved most.
+        channel: u8,
+        /// How far it moved in this adjustment (µS).
+        change_us: f64,
+        /// Its offset's distance from the calibrated value after the adjustment (µS).
+        shift_us: f64,
+    },
+    /// A steady resting reading lies beyond the tracking bound: the offsets were left alone,
+    /// and a new neutral calibration is needed (if the rider rests in their neutral posture).
+    NeedsNeutral {
+        /// The channel (0-based) furthest beyond its bound.
+        channel: u8,
+        /// Its resting reading minus its calibrated offset (µS).
+        off_by_us: f64,
+        /// Its bound (µS).
+        bound_us: f64,
+    },
+}
+
+impl core::fmt::Display for Notice {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Notice::DriveProfile { index, name } => {
+                write!(f, "drive profile {} ({name}) selected", index + 1)
+            }
+            Notice::DriveProfileRefused { state } => write!(
+                f,
+                "drive profile not changed: the device is {} (change it at rest)",
+                state.name()
+            ),
+            Notice::OffsetsAdjusted {
+                channel,
+                change_us,
+                shift_us,
+            } => write!(
+                f,
+                "FSR offsets followed drift: FSR {} by {change_us:+.3} uS ({shift_us:+.3} uS from its calibrated offset)",
+                channel + 1
+            ),
+            Notice::NeedsNeutral {
+                channel,
+                off_by_us,
+                bound_us,
+            } => write!(
+                f,
+                "FSR {} rests {off_by_us:+.3} uS from its calibrated offset, beyond the {bound_us:.3} uS tracking bound: \
+                 offsets left alone; calibrate neutral again (long press)",
+                channel + 1
+            ),
+        }
+    }
+}
+
 /// One step's output: the command and every internal.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Output {
@@ -113,6 +199,10 @@ pub struct Output {
     pub cue: Cue,
     /// A calibration event this step.
     pub event: Option<CalibrationEvent>,
+    /// A drive-profile or offset-tracking event this step.
+    pub notice: Option<Notice>,
+    /// The drive profile in force (0-based index), `None` when none are configured.
+    pub drive_profile: Option<u8>,
 }
 
 /// The controller for one device and rider.
@@ -139,6 +229,34 @@ pub struct Controller {
     theta_prev: Option<(f64, f64)>,
     theta_rate: f64,
     reset_prev: bool,
+    euro_theta: OneEuro,
+    euro_delta: OneEuro,
+    dead_zone_since: Option<f64>,
+    drive_profile: usize,
+    announce_until: f64,
+    offset_shift: [f64; MAX_FSRS],
+    quiet: Quiet,
+    asked_neutral: bool,
+    beyond_bounds: u32,
+}
+
+/// Offset tracking's record of the current resting stretch: when it began and each channel's
+/// running mean and sum of squared deviations (Welford).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Quiet {
+    since: Option<f64>,
+    n: u32,
+    mean: [f64; MAX_FSRS],
+    m2: [f64; MAX_FSRS],
+}
+
+impl Quiet {
+    const NONE: Quiet = Quiet {
+        since: None,
+        n: 0,
+        mean: [0.0; MAX_FSRS],
+        m2: [0.0; MAX_FSRS],
+    };
 }
 
 impl core::fmt::Debug for Controller {
@@ -150,6 +268,60 @@ impl core::fmt::Debug for Controller {
     }
 }
 
+/// What stage 1 found in this step's samples.
+struct Intake {
+    /// SAF-5: an implausible sample (or a channel saturated too long).
+    implausible: bool,
+    /// A new FSR sample arrived.
+    fresh_g: bool,
+    /// A new sample from either IMU arrived.
+    fresh_imu: bool,
+    /// A new bar IMU sample arrived.
+    fresh_bar: bool,
+    /// SAF-4: a source that has reported is older than its timeout.
+    stale: bool,
+    /// Every source has reported at least once.
+    sources_seen: bool,
+}
+
+/// Stage 2: the bending angle.
+struct Bending {
+    /// The bend before the neutral offset (rad), once both IMUs reported.
+    raw: Option<f64>,
+    /// The bend with the neutral offset removed (rad).
+    theta_b: Option<f64>,
+    /// SAF-3: fall angle or rate exceeded.
+    fall: bool,
+}
+
+/// Stage 3: the mapping and the smoothed command.
+struct Mapped {
+    /// Offset-corrected conductances (µS), the first `fsr_count` in use.
+    lambda: [f64; MAX_FSRS],
+    /// The mapping's output, with a complete profile and a bending angle.
+    map: Option<MapOutput>,
+    /// The rider presses the support.
+    contact: bool,
+    /// `θ_b` inside the dead zone.
+    in_dead_zone: bool,
+    /// `θ_b` at or beyond a safety threshold.
+    over_bend: bool,
+    /// The unsmoothed command `(v, w)`.
+    raw: (f64, f64),
+    /// The smoothed command `(v, w)`, before the supervisor.
+    smooth: (f64, f64),
+}
+
+/// Stage 4: what gestures and calibrations say this step.
+struct Calib {
+    /// A calibration event.
+    event: Option<CalibrationEvent>,
+    /// The cue to show.
+    cue: Cue,
+    /// A drive-profile event.
+    notice: Option<Notice>,
+}
+
 fn plausible_quat(q: Quat) -> bool {
     q.is_finite() && libm::fabs(q.norm() - 1.0) <= QUATERNION_NORM_TOLERANCE
 }
@@ -159,22 +331,36 @@ impl Controller {
     /// calibrations in the stream produce a complete one.
     pub fn new(device: Device, profile: Option<&ProfileFile>) -> Result<Self, ConfigError> {
         let n = device.fsr_count();
+        let mut supervisor = Supervisor::new(
+            device.safety,
+            device.v_max,
+            device.w_max,
+            device.rate_hz,
+            device.safety.max_consecutive_overruns,
+        );
+        let mut smoother = Smoother::new(device.smoothing, device.smoothing_tau_s);
+        if let Some(a) = device.stop_assist {
+            smoother = smoother.with_fall_tau(a.fall_tau_s, a.fall_threshold);
+        }
+        let gestures = match device.drive_profiles.first() {
+            None => GestureDetector::new(),
+            Some(p) => {
+                supervisor.set_drive_limits(p.v_max, p.w_max, p.max_accel_mps2);
+                GestureDetector::with_hold(device.drive_profile_hold_s)
+            }
+        };
         let mut c = Controller {
-            supervisor: Supervisor::new(
-                device.safety,
-                device.v_max,
-                device.w_max,
-                device.rate_hz,
-                device.safety.max_consecutive_overruns,
-            ),
-            smoother: Smoother::new(device.smoothing, device.smoothing_tau_s),
+            supervisor,
+            smoother,
             clock: StepClock::new(device.safety.max_dt_s),
             direction: DirectionCalibration::start(0.0, n),
+            euro_theta: OneEuro::new(device.one_euro),
+            euro_delta: OneEuro::new(device.one_euro),
             device,
             offsets: None,
             directions: None,
             mapping: None,
-            gestures: GestureDetector::new(),
+            gestures,
             neutral: None,
             direction_active: false,
             g_us: [0.0; MAX_FSRS],
@@ -187,6 +373,13 @@ impl Controller {
             theta_prev: None,
             theta_rate: 0.0,
             reset_prev: false,
+            dead_zone_since: None,
+            drive_profile: 0,
+            announce_until: f64::NEG_INFINITY,
+            offset_shift: [0.0; MAX_FSRS],
+            quiet: Quiet::NONE,
+            asked_neutral: false,
+            beyond_bounds: 0,
         };
         if let Some(p) = profile {
             let mapping = Mapping::new(c.device.clone(), p.validate(&c.device)?);
@@ -217,6 +410,36 @@ impl Controller {
         self.neutral.is_some() || self.direction_active
     }
 
+    /// The drive profile in force, `None` when none are configured.
+    pub fn drive_profile(&self) -> Option<&DriveProfile> {
+        self.device.drive_profiles.get(self.drive_profile)
+    }
+
+    /// The calibrated FSR offsets `G0_i` (µS), as the neutral calibration or the profile gave
+    /// them.
+    pub fn calibrated_fsr_offsets(&self) -> Option<&Channels> {
+        self.offsets.as_ref().map(|(o, _)| o)
+    }
+
+    /// The FSR offsets in force (µS): the calibrated ones plus what offset tracking added.
+    pub fn fsr_offsets(&self) -> Option<Channels> {
+        let (o, _) = self.offsets.as_ref()?;
+        Some(
+            o.iter()
+                .zip(&self.offset_shift)
+                .map(|(g0, s)| g0 + s)
+                .collect(),
+        )
+    }
+
+    /// The top speeds `(v_m, w_m)` of the mapping: the drive profile's, or the device's.
+    fn speeds(&self) -> (f64, f64) {
+        match self.drive_profile() {
+            Some(p) => (p.v_max, p.w_max),
+            None => (self.device.v_max, self.device.w_max),
+        }
+    }
+
     /// Rebuilds the mapping from the parts in force; `Err` leaves everything unchanged.
     fn install(
         &mut self,
@@ -240,7 +463,9 @@ impl Controller {
     fn start_calibration(&mut self, g: Gesture, now: f64) -> CalibrationEvent {
         let n = self.device.fsr_count();
         match g {
-            Gesture::Long => {
+            // A hold never reaches here (it selects a drive profile); were it to, it would be
+            // a neutral calibration, the paper's meaning of a long press.
+            Gesture::Long | Gesture::Hold => {
                 self.neutral = Some(NeutralCalibration::start(now, n));
                 CalibrationEvent::Started(CalibrationKind::Neutral)
             }
@@ -258,10 +483,60 @@ impl Controller {
         }
     }
 
+    /// A hold selects the next drive profile, only at rest (`disarmed` or `armed`, command
+    /// zero, not calibrating); otherwise it is refused. At rest the command is zero, and the
+    /// supervisor takes it up from there within the new profile's limits.
+    fn select_next_profile(&mut self, now: f64) -> Option<Notice> {
+        let count = self.device.drive_profiles.len();
+        if count == 0 {
+            return None;
+        }
+        let state = self.supervisor.state();
+        let at_rest = matches!(state, State::Disarmed | State::Armed)
+            && !self.calibrating()
+            && self.supervisor.command() == (0.0, 0.0);
+        if !at_rest {
+            let state = if self.calibrating() {
+                State::Calibrating
+            } else {
+                state
+            };
+            return Some(Notice::DriveProfileRefused { state });
+        }
+        self.drive_profile = (self.drive_profile + 1) % count;
+        let p = self.device.drive_profiles.get(self.drive_profile)?;
+        self.supervisor
+            .set_drive_limits(p.v_max, p.w_max, p.max_accel_mps2);
+        self.announce_until = now + ANNOUNCE_S;
+        Some(Notice::DriveProfile {
+            index: self.drive_profile as u8,
+            name: p.name.clone(),
+        })
+    }
+
     /// Runs one control step at the caller's time `t` (seconds).
+    ///
+    /// The stages run in this order, each in its own (private) method: take in the samples
+    /// (`take_in`), the bending angle and rate (`bending`), the mapping and smoothing
+    /// (`map_and_smooth`), gestures and calibration (`gestures_and_calibration`), and
+    /// supervision (`supervise`), which has the last word on the command; then offset tracking
+    /// (`track_offsets`), which only acts at rest and changes what the next step sees.
     pub fn step(&mut self, inp: &Inputs<'_>, t: f64) -> Output {
         let tick = self.clock.tick(t);
-        let now = tick.now;
+        let intake = self.take_in(inp, tick.now);
+        let bending = self.bending(intake.fresh_bar, tick.now);
+        let mapped = self.map_and_smooth(bending.theta_b, tick.dt, tick.now);
+        let calib = self.gestures_and_calibration(inp.button, tick.now, &intake, &bending, &mapped);
+        let (d, mut calib) = self.supervise(inp, tick, &intake, &bending, &mapped, calib);
+        if let Some(n) = self.track_offsets(&d, &intake, &mapped, tick.now) {
+            calib.notice = Some(n);
+        }
+        self.output(&d, &bending, &mapped, calib, tick.now)
+    }
+
+    /// Stage 1: takes in this step's FSR and IMU samples, checks them (SAF-5) and their age
+    /// (SAF-4).
+    fn take_in(&mut self, inp: &Inputs<'_>, now: f64) -> Intake {
         let n = self.device.fsr_count();
         let lim = self.device.safety;
         let mut implausible = false;
@@ -324,20 +599,32 @@ impl Controller {
             || age(self.bar_at, lim.imu_timeout_s)
             || age(self.base_at, lim.imu_timeout_s);
         let sources_seen = self.fsr_at.is_some() && self.bar_at.is_some() && self.base_at.is_some();
+        Intake {
+            implausible,
+            fresh_g,
+            fresh_imu,
+            fresh_bar,
+            stale,
+            sources_seen,
+        }
+    }
 
-        // Bending angle and rate.
-        let theta_raw = (self.bar_at.is_some() && self.base_at.is_some())
+    /// Stage 2: the bending angle `θ_b` (offset removed) and its rate, and whether they mean a
+    /// fall (SAF-3).
+    fn bending(&mut self, fresh_bar: bool, now: f64) -> Bending {
+        let lim = self.device.safety;
+        let raw = (self.bar_at.is_some() && self.base_at.is_some())
             .then(|| self.device.bend.raw_bend_rad(self.base, self.bar));
         let offset_rad = self
             .offsets
             .as_ref()
             .map_or(0.0, |(_, deg)| crate::rad_from_deg(*deg));
-        let theta_b = theta_raw.map(|r| r - offset_rad);
+        let theta_b = raw.map(|r| r - offset_rad);
         // The bending rate is measured between bar (torso) samples: the base may report in
         // other rows, and counting those as updates would divide a bar step by half its period.
         // It is taken over at least RATE_WINDOW_S of arrival time, so samples that arrive in a
         // burst (Bluetooth) are not divided by their tiny arrival gaps.
-        if fresh_bar && let Some(th) = theta_raw {
+        if fresh_bar && let Some(th) = raw {
             match self.theta_prev {
                 None => self.theta_prev = Some((th, now)),
                 Some((prev, at)) if now - at >= RATE_WINDOW_S => {
@@ -350,27 +637,57 @@ impl Controller {
         let fall = theta_b.is_some_and(|th| libm::fabs(th) > lim.fall_angle_rad)
             || libm::fabs(self.theta_rate) > lim.fall_rate_radps
             || !self.theta_rate.is_finite();
+        Bending { raw, theta_b, fall }
+    }
 
-        // Offset-corrected conductances.
+    /// Stage 3: offset-corrected conductances, the mapping (with a complete profile and a
+    /// bending angle) and the smoothing of its command.
+    ///
+    /// With `smoothing = "one_euro"` the mapping's inputs `θ_b` and `δ` are filtered and the
+    /// command is not; with the stop assist, the command is exactly zero once `θ_b` has stayed
+    /// in the dead zone for `zero_after_s`. Safety (dead zone, over-bend) reads the unfiltered
+    /// `θ_b`.
+    fn map_and_smooth(&mut self, theta_b: Option<f64>, dt: Option<f64>, now: f64) -> Mapped {
+        let n = self.device.fsr_count();
         let mut lambda = [0.0f64; MAX_FSRS];
         for i in 0..n {
-            let off = self.offsets.as_ref().map_or(0.0, |(o, _)| o[i]);
+            let off = self.offsets.as_ref().map_or(0.0, |(o, _)| o[i]) + self.offset_shift[i];
             lambda[i] = offset_corrected(self.g_us[i], off);
         }
-        let lambda = &lambda[..n];
-
-        // Mapping (only with a complete profile and a bending angle).
         let t_in = &self.device.thresholds;
         let in_dead_zone = theta_b.is_some_and(|th| th >= t_in.bt && th <= t_in.ft);
+        let one_euro = self.device.smoothing == SmoothingMode::OneEuro;
+        let speeds = self.speeds();
+        if theta_b.is_none() {
+            self.euro_theta.reset();
+        }
         let (map, contact) = match (&self.mapping, theta_b) {
+            (Some(m), Some(th)) if one_euro => {
+                let c = m.contact(&lambda[..n]);
+                let dt = dt.unwrap_or(f64::NAN);
+                // θ_b in units of θ_FM_d, δ in sensor-location units: one beta serves both.
+                let scale = self.device.theta_fm_default;
+                let th = self.euro_theta.step(th / scale, dt) * scale;
+                let c = match c {
+                    Contact::At { delta } => Contact::At {
+                        delta: self.euro_delta.step(delta, dt),
+                    },
+                    Contact::None => {
+                        self.euro_delta.reset();
+                        Contact::None
+                    }
+                };
+                let o = m.command(th, c, speeds);
+                (Some(o), o.contact)
+            }
             (Some(m), Some(th)) => {
-                let o = m.map(th, lambda);
+                let o = m.command(th, m.contact(&lambda[..n]), speeds);
                 (Some(o), o.contact)
             }
             _ => {
                 let ones = [1.0; MAX_FSRS];
                 let c = centre_of_pressure(
-                    lambda,
+                    &lambda[..n],
                     &ones[..n],
                     &self.device.locations,
                     self.device.contact_threshold_us,
@@ -379,15 +696,46 @@ impl Controller {
             }
         };
         let over_bend = theta_b.is_some_and(|th| th >= t_in.fst || th <= t_in.bst);
-        let (v_raw, w_raw) = map.map_or((0.0, 0.0), |o| (o.v, o.w));
-        let (v_smooth, w_smooth) = self
-            .smoother
-            .step(v_raw, w_raw, tick.dt.unwrap_or(f64::NAN));
+        let raw = map.map_or((0.0, 0.0), |o| (o.v, o.w));
+        let mut smooth = self.smoother.step(raw.0, raw.1, dt.unwrap_or(f64::NAN));
+        if let Some(assist) = self.device.stop_assist {
+            if in_dead_zone {
+                let since = *self.dead_zone_since.get_or_insert(now);
+                if now - since >= assist.zero_after_s {
+                    self.smoother.reset_to(0.0, 0.0);
+                    smooth = (0.0, 0.0);
+                }
+            } else {
+                self.dead_zone_since = None;
+            }
+        }
+        Mapped {
+            lambda,
+            map,
+            contact,
+            in_dead_zone,
+            over_bend,
+            raw,
+            smooth,
+        }
+    }
 
-        // Gestures start calibrations only while disarmed or armed.
+    /// Stage 4: button gestures (only while disarmed or armed) and the running calibrations.
+    fn gestures_and_calibration(
+        &mut self,
+        button: bool,
+        now: f64,
+        intake: &Intake,
+        bending: &Bending,
+        mapped: &Mapped,
+    ) -> Calib {
+        let n = self.device.fsr_count();
         let mut event = None;
-        let gesture = self.gestures.update(inp.button, now);
-        if let Some(g) = gesture
+        let mut notice = None;
+        let gesture = self.gestures.update(button, now);
+        if gesture == Some(Gesture::Hold) {
+            notice = self.select_next_profile(now);
+        } else if let Some(g) = gesture
             && !self.calibrating()
             && matches!(self.supervisor.state(), State::Disarmed | State::Armed)
         {
@@ -397,8 +745,8 @@ impl Controller {
         // Feed running calibrations.
         let mut cue = Cue::IDLE;
         if let Some(cal) = &mut self.neutral {
-            let g = fresh_g.then_some(&self.g_us[..n]);
-            let th = if fresh_imu { theta_raw } else { None };
+            let g = intake.fresh_g.then_some(&self.g_us[..n]);
+            let th = if intake.fresh_imu { bending.raw } else { None };
             match cal.update(now, g, th) {
                 None => cue = cal.cue(now),
                 Some(result) => {
@@ -408,6 +756,12 @@ impl Controller {
                         let offsets = Some((r.fsr_offsets_us, deg_from_rad(r.theta_b_offset)));
                         self.install(offsets, self.directions.clone())
                     });
+                    if outcome.is_ok() {
+                        // New calibrated offsets: tracking starts again from them.
+                        self.offset_shift = [0.0; MAX_FSRS];
+                        self.asked_neutral = false;
+                        self.beyond_bounds = 0;
+                    }
                     event = Some(match outcome {
                         Ok(()) => CalibrationEvent::Accepted(kind),
                         Err(e) => CalibrationEvent::Rejected(kind, e),
@@ -415,8 +769,12 @@ impl Controller {
                 }
             }
         } else if self.direction_active {
-            let l = fresh_g.then_some(lambda);
-            let th = if fresh_imu { theta_b } else { None };
+            let l = intake.fresh_g.then_some(&mapped.lambda[..n]);
+            let th = if intake.fresh_imu {
+                bending.theta_b
+            } else {
+                None
+            };
             let result = match &self.offsets {
                 Some((o, th0)) => self.direction.update(now, l, th, &self.device, (o, *th0)),
                 None => Some(Err(Rejection::NeedsNeutral)),
@@ -434,24 +792,38 @@ impl Controller {
                 }
             }
         }
+        Calib { event, cue, notice }
+    }
 
+    /// Stage 5: the supervisor decides the command (it has the last word); a fault or e-stop
+    /// aborts a running calibration, and the smoothing filter is pulled to what the device may
+    /// do.
+    fn supervise(
+        &mut self,
+        inp: &Inputs<'_>,
+        tick: Tick,
+        intake: &Intake,
+        bending: &Bending,
+        mapped: &Mapped,
+        mut calib: Calib,
+    ) -> (Decision, Calib) {
         let reset_edge = inp.reset && !self.reset_prev;
         self.reset_prev = inp.reset;
         let cond = Conditions {
             tick,
             profile_ready: self.mapping.is_some(),
-            sources_seen,
-            stale,
-            implausible,
-            fall,
+            sources_seen: intake.sources_seen,
+            stale: intake.stale,
+            implausible: intake.implausible,
+            fall: bending.fall,
             estop: inp.estop,
             reset_edge,
-            over_bend,
-            in_dead_zone,
+            over_bend: mapped.over_bend,
+            in_dead_zone: mapped.in_dead_zone,
             calibrating: self.calibrating(),
-            contact,
+            contact: mapped.contact,
         };
-        let d = self.supervisor.step(&cond, (v_smooth, w_smooth));
+        let d = self.supervisor.step(&cond, mapped.smooth);
 
         // A fault or e-stop aborts a running calibration (the old profile stays).
         if matches!(d.state, State::Fault | State::Estop) && self.calibrating() {
@@ -462,8 +834,8 @@ impl Controller {
             };
             self.neutral = None;
             self.direction_active = false;
-            cue = Cue::IDLE;
-            event = Some(CalibrationEvent::Rejected(
+            calib.cue = Cue::IDLE;
+            calib.event = Some(CalibrationEvent::Rejected(
                 kind,
                 Rejection::Interrupted {
                     rule: d.rule.map_or("a fault", Rule::id),
@@ -473,9 +845,125 @@ impl Controller {
         // The filter never holds a speed the rider is not allowed to drive.
         if !matches!(d.state, State::Driving | State::Armed) {
             self.smoother.reset_to(d.v, d.w);
+            self.euro_theta.reset();
+            self.euro_delta.reset();
         }
+        (d, calib)
+    }
 
-        let m = map.unwrap_or(crate::mapping::MapOutput {
+    /// Stage 6: offset tracking. Only while the supervisor has decided `armed` (at rest, the
+    /// command zero), `θ_b` is in the dead zone and no calibration runs: the FSR samples of
+    /// such a stretch are collected, and once it has lasted `quiet_s` with every channel
+    /// steady (standard deviation at most `max_sd_us`), the offsets move `gain` of the way to
+    /// the stretch's mean, clamped to their bounds around the calibrated values (and never
+    /// below zero). A channel whose mean lies beyond its bound stops the adjustment and asks
+    /// for a neutral calibration (once, until one is made, and only after
+    /// [`NEUTRAL_REQUEST_STRETCHES`] such stretches in a row). Any other step ends the stretch.
+    fn track_offsets(
+        &mut self,
+        d: &Decision,
+        intake: &Intake,
+        mapped: &Mapped,
+        now: f64,
+    ) -> Option<Notice> {
+        let cfg = self.device.offset_tracking?;
+        let resting = d.state == State::Armed
+            && (d.v, d.w) == (0.0, 0.0)
+            && mapped.in_dead_zone
+            && !self.calibrating();
+        let Some((cal, _)) = self.offsets.as_ref().filter(|_| resting) else {
+            self.quiet = Quiet::NONE;
+            return None;
+        };
+        let n = self.device.fsr_count();
+        let q = &mut self.quiet;
+        let since = *q.since.get_or_insert(now);
+        if intake.fresh_g {
+            q.n = q.n.saturating_add(1);
+            let k = f64::from(q.n);
+            for i in 0..n {
+                let x = self.g_us[i];
+                let dm = x - q.mean[i];
+                q.mean[i] += dm / k;
+                q.m2[i] += dm * (x - q.mean[i]);
+            }
+        }
+        if now - since < cfg.quiet_s || q.n < 2 {
+            return None;
+        }
+        let stretch = *q;
+        self.quiet = Quiet {
+            since: Some(now),
+            ..Quiet::NONE
+        };
+        let var_max = cfg.max_sd_us * cfg.max_sd_us;
+        let steady = (0..n).all(|i| stretch.m2[i] / f64::from(stretch.n - 1) <= var_max);
+        if !steady {
+            return None;
+        }
+        // Any channel beyond its bound: leave the offsets, ask for a neutral calibration.
+        let mut worst: Option<(usize, f64, f64, f64)> = None;
+        for i in 0..n {
+            let off_by = stretch.mean[i] - cal[i];
+            let bound = cfg.bound_us(cal[i]);
+            let excess = libm::fabs(off_by) - bound;
+            if excess > 0.0 && worst.is_none_or(|w| excess > w.3) {
+                worst = Some((i, off_by, bound, excess));
+            }
+        }
+        if let Some((i, off_by_us, bound_us, _)) = worst {
+            // One resting posture off the neutral one is not drift: ask only when it persists.
+            self.beyond_bounds = self.beyond_bounds.saturating_add(1);
+            if self.asked_neutral || self.beyond_bounds < NEUTRAL_REQUEST_STRETCHES {
+                return None;
+            }
+            self.asked_neutral = true;
+            return Some(Notice::NeedsNeutral {
+                channel: i as u8,
+                off_by_us,
+                bound_us,
+            });
+        }
+        self.beyond_bounds = 0;
+        let mut next = self.offset_shift;
+        let mut most: Option<(usize, f64)> = None;
+        for i in 0..n {
+            let bound = cfg.bound_us(cal[i]);
+            // Never below a zero offset either (that would read pressure nobody applies).
+            let low = -(bound.min(cal[i].max(0.0)));
+            let old = self.offset_shift[i];
+            let new = (old + cfg.gain * (stretch.mean[i] - cal[i] - old))
+                .min(bound)
+                .max(low);
+            if !new.is_finite() {
+                continue;
+            }
+            next[i] = new;
+            let change = new - old;
+            if most.is_none_or(|m| libm::fabs(change) > libm::fabs(m.1)) {
+                most = Some((i, change));
+            }
+        }
+        // Changes too small to matter are not made, so every change is reported.
+        let (i, change_us) = most.filter(|m| libm::fabs(m.1) >= MIN_ADJUSTMENT_US)?;
+        self.offset_shift = next;
+        Some(Notice::OffsetsAdjusted {
+            channel: i as u8,
+            change_us,
+            shift_us: next[i],
+        })
+    }
+
+    /// The step's output: the supervisor's command and every internal.
+    fn output(
+        &self,
+        d: &Decision,
+        bending: &Bending,
+        mapped: &Mapped,
+        calib: Calib,
+        now: f64,
+    ) -> Output {
+        let m = mapped.map.unwrap_or(MapOutput {
             delta: None,
             p: 0.0,
             theta_fm: self.device.theta_fm_default,
@@ -483,29 +971,35 @@ impl Controller {
             w_w: 0.0,
             v: 0.0,
             w: 0.0,
-            over_bend,
-            contact,
+            over_bend: mapped.over_bend,
+            contact: mapped.contact,
             posture: None,
         });
         Output {
             v: d.v,
             w: d.w,
-            v_raw,
-            w_raw,
-            v_smooth,
-            w_smooth,
-            theta_b,
+            v_raw: mapped.raw.0,
+            w_raw: mapped.raw.1,
+            v_smooth: mapped.smooth.0,
+            w_smooth: mapped.smooth.1,
+            theta_b: bending.theta_b,
             theta_rate: self.theta_rate,
             delta: m.delta,
             p: m.p,
             w_v: m.w_v,
             w_w: m.w_w,
-            contact,
-            over_bend,
+            contact: mapped.contact,
+            over_bend: mapped.over_bend,
             state: d.state,
             rule: d.rule,
-            cue,
-            event,
+            cue: Cue {
+                drive_profile: (now < self.announce_until).then_some(self.drive_profile as u8 + 1),
+                ..calib.cue
+            },
+            event: calib.event,
+            notice: calib.notice,
+            drive_profile: (!self.device.drive_profiles.is_empty())
+                .then_some(self.drive_profile as u8),
         }
     }
 }

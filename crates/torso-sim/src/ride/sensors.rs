@@ -90,6 +90,19 @@ impl FsrArray {
             .collect()
     }
 
+    /// What ideal sensors would give for `forces` beyond a rider resting upright with
+    /// `rest_total` newtons: each sensor's conductance per newton (its sensitivity, no creep,
+    /// hysteresis or noise) times the force beyond its resting force, at least 0. These are the
+    /// offset-corrected conductances of a perfect array with perfect neutral offsets.
+    pub fn ideal_lambda(&self, forces: &[f64], rest_total: f64) -> Vec<f64> {
+        forces
+            .iter()
+            .zip(self.forces(rest_total, 0.0))
+            .zip(&self.sensitivity)
+            .map(|((f, rest), k)| (self.p.us_per_n * k * (f - rest)).max(0.0))
+            .collect()
+    }
+
     /// Divider voltages for conductances (µS), with ADC noise, clamped to `[0, V_s]`.
     pub fn volts(&self, g_us: &[f64], rng: &mut Rng) -> Vec<f64> {
         let vs = self.divider.supply_voltage;
