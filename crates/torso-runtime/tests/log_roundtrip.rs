@@ -121,9 +121,10 @@ fn a_cut_or_damaged_log_is_read_as_far_as_it_goes_and_never_panics() {
         }
     }
     assert!(seen_partial, "some cut keeps part of the steps");
-    // Damaged bytes: a deterministic scatter of flips.
+    // Damaged bytes: a deterministic scatter of flips (this found an overflow in the MCAP
+    // crate's chunk reader, which the reader now avoids).
     let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-    for _ in 0..200 {
+    for _ in 0..2000 {
         let mut b = bytes.clone();
         for _ in 0..4 {
             x ^= x << 13;

@@ -191,6 +191,8 @@ pub struct StateMsg {
     /// The safety rule acting (`SAF-4`, ...).
     pub rule: Option<String>,
     pub cue: CueMsg,
+    /// The drive profile in force (0-based), when the config has drive profiles.
+    pub drive_profile: Option<u8>,
 }
 
 fn finite(x: f64) -> f64 {
@@ -233,6 +235,7 @@ impl StateMsg {
                 progress: finite(o.cue.progress),
                 hold: o.cue.hold,
             },
+            drive_profile: o.drive_profile,
         }
     }
 }
@@ -251,7 +254,7 @@ pub struct FsrMsg {
 pub struct EventMsg {
     /// Step time (s).
     pub t: f64,
-    /// `state`, `fault`, `calibration`, `loop` or `log`.
+    /// `state`, `fault`, `calibration`, `notice` (drive profiles, offset tracking), `loop`.
     pub kind: String,
     /// What happened, in words.
     pub text: String,
@@ -307,7 +310,7 @@ pub fn schema(topic: &str) -> String {
             ] {
                 s.push_str(&format!(r#","{k}":{{"type":"number"}}"#));
             }
-            s.push_str(r#","theta_b_deg":{"type":["number","null"]},"delta":{"type":["number","null"]},"contact":{"type":"boolean"},"over_bend":{"type":"boolean"},"state":{"type":"string"},"rule":{"type":["string","null"]},"cue":{"type":"object","properties":{"phase":{"type":"string"},"posture":{"type":["string","null"]},"left_s":{"type":"number"},"progress":{"type":"number"},"hold":{"type":["integer","null"]}}}"#);
+            s.push_str(r#","theta_b_deg":{"type":["number","null"]},"delta":{"type":["number","null"]},"contact":{"type":"boolean"},"over_bend":{"type":"boolean"},"state":{"type":"string"},"rule":{"type":["string","null"]},"cue":{"type":"object","properties":{"phase":{"type":"string"},"posture":{"type":["string","null"]},"left_s":{"type":"number"},"progress":{"type":"number"},"hold":{"type":["integer","null"]}}},"drive_profile":{"type":["integer","null"]}"#);
             s
         }
         "/torso/fsr" => format!(r#""t":{{"type":"number"}},"volts":{{"type":"array","items":{NUM}}}"#),

@@ -82,8 +82,6 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<LoggedRun, ReadError> {
         ));
     }
     let complete = bytes.len() >= 16 && &bytes[bytes.len() - 8..] == mcap::MAGIC;
-    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .map_err(|e| corrupt(e.to_string()))?;
     let mut config = None;
     let mut steps: Vec<LoggedStep> = Vec::new();
     let mut counts = BTreeMap::new();
@@ -92,26 +90,16 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<LoggedRun, ReadError> {
         path: path.to_path_buf(),
         message: format!("message {seq} on {topic} is not what torso writes: {e}"),
     };
-    for m in stream {
-        let m = match m {
-            Ok(m) => m,
-            Err(e) => {
-                truncated = Some(format!("the file ends inside a record ({e})"));
-                break;
-            }
-        };
-        let topic = m.channel.topic.as_str();
+    let mut on_message = |topic: &str, seq: u32, data: &[u8]| -> Result<(), ReadError> {
         *counts.entry(topic.to_string()).or_insert(0) += 1;
         match topic {
             "/torso/config" if config.is_none() => {
                 config = Some(
-                    serde_json::from_slice::<ConfigMsg>(&m.data)
-                        .map_err(|e| bad(topic, m.sequence, e))?,
+                    serde_json::from_slice::<ConfigMsg>(data).map_err(|e| bad(topic, seq, e))?,
                 );
             }
             "/torso/inputs" => {
-                let i: InputsMsg =
-                    serde_json::from_slice(&m.data).map_err(|e| bad(topic, m.sequence, e))?;
+                let i: InputsMsg = serde_json::from_slice(data).map_err(|e| bad(topic, seq, e))?;
                 let frame = i.frame().map_err(|message| ReadError::NotTorso {
                     path: path.to_path_buf(),
                     message: format!("step {}: {message}", i.step),
@@ -123,14 +111,17 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<LoggedRun, ReadError> {
                 });
             }
             "/torso/state" => {
-                let s: StateMsg =
-                    serde_json::from_slice(&m.data).map_err(|e| bad(topic, m.sequence, e))?;
+                let s: StateMsg = serde_json::from_slice(data).map_err(|e| bad(topic, seq, e))?;
                 if let Some(last) = steps.last_mut().filter(|l| l.step == s.step) {
                     last.command = Some((s.v, s.w));
                 }
             }
             _ => {}
         }
+        Ok(())
+    };
+    if let Err(why) = walk(bytes, &mut on_message)? {
+        truncated = Some(why);
     }
     if truncated.is_none() && !complete {
         truncated = Some("the file has no proper end (the run did not finish writing it)".into());
@@ -151,4 +142,81 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<LoggedRun, ReadError> {
         counts,
         truncated,
     })
+}
+
+/// Walks the file's records in order, chunks included, and hands each message with its topic to
+/// `on`. Stops at the first record that does not parse, or at a chunk whose records do not fit
+/// inside it, and returns what it found there as the inner `Err` (the file is cut or damaged
+/// from there on). Chunks are walked here rather than by the MCAP crate's message stream, whose
+/// chunk reader can overflow on a damaged length.
+/// What [`walk`] hands each message to: its topic, sequence number and payload.
+type OnMessage<'f> = dyn FnMut(&str, u32, &[u8]) -> Result<(), ReadError> + 'f;
+
+fn walk(bytes: &[u8], on: &mut OnMessage<'_>) -> Result<Result<(), String>, ReadError> {
+    use mcap::records::Record;
+    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+    let reader =
+        match mcap::read::LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) {
+            Ok(r) => r,
+            Err(e) => return Ok(Err(format!("the file cannot be read ({e})"))),
+        };
+    let mut handle =
+        |rec: Record<'_>, topics: &mut BTreeMap<u16, String>| -> Result<(), ReadError> {
+            match rec {
+                Record::Channel(c) => {
+                    topics.insert(c.id, c.topic);
+                }
+                Record::Message { header, data } => {
+                    if let Some(t) = topics.get(&header.channel_id) {
+                        on(t, header.sequence, &data)?;
+                    }
+                }
+                _ => {}
+            }
+            Ok(())
+        };
+    for rec in reader {
+        let rec = match rec {
+            Ok(r) => r,
+            Err(e) => return Ok(Err(format!("the file ends inside a record ({e})"))),
+        };
+        match rec {
+            Record::Chunk { header, data } => {
+                if !header.compression.is_empty() {
+                    return Ok(Err(format!(
+                        "a chunk is compressed with {}, which torso does not write",
+                        header.compression
+                    )));
+                }
+                let mut pos = 0usize;
+                while pos < data.len() {
+                    let Some(head) = data.get(pos..pos + 9) else {
+                        return Ok(Err("a chunk ends inside a record header (damaged)".into()));
+                    };
+                    let op = head[0];
+                    let mut len8 = [0u8; 8];
+                    len8.copy_from_slice(&head[1..9]);
+                    let len = u64::from_le_bytes(len8);
+                    let end = usize::try_from(len)
+                        .ok()
+                        .and_then(|l| (pos + 9).checked_add(l))
+                        .filter(|&e| e <= data.len());
+                    let Some(end) = end else {
+                        return Ok(Err(
+                            "a record inside a chunk is longer than the chunk (damaged)".into(),
+                        ));
+                    };
+                    match mcap::parse_record(op, &data[pos + 9..end]) {
+                        Ok(r) => handle(r, &mut topics)?,
+                        Err(e) => {
+                            return Ok(Err(format!("a record inside a chunk is damaged ({e})")));
+                        }
+                    }
+                    pos = end;
+                }
+            }
+            other => handle(other, &mut topics)?,
+        }
+    }
+    Ok(Ok(()))
 }

@@ -318,6 +318,9 @@ impl Channels {
             self.event(t, kind, format!("{}{why}", o.state.name()))?;
             self.previous = Some(o.state);
         }
+        if let Some(n) = &o.notice {
+            self.event(t, "notice", n.to_string())?;
+        }
         if let Some(e) = &o.event {
             let (kind, accepted, reason) = match e {
                 CalibrationEvent::Started(k) => (k.name(), false, Some("started".to_string())),
