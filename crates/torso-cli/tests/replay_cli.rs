@@ -560,3 +560,49 @@ fn a_profile_that_does_not_fit_the_device_is_named_and_nothing_written() {
     );
     assert!(!output.exists());
 }
+
+#[test]
+fn a_drive_profile_hold_at_rest_is_told_on_stderr_and_one_while_driving_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("torso.toml");
+    std::fs::write(
+        &cfg,
+        "[[mapping.drive_profiles]]\nname = \"indoor\"\nv_max_mps = 0.4\nw_max_radps = 0.6\nmax_accel_mps2 = 0.5\n\n\
+         [[mapping.drive_profiles]]\nname = \"outdoor\"\nv_max_mps = 1.0\nw_max_radps = 1.0\nmax_accel_mps2 = 1.0\n",
+    )
+    .unwrap();
+    let mut s = Stream::new();
+    // Armed at rest, then a 3.5 s hold: the next profile.
+    s.hold(&at(0.0, FORWARD), 1.5);
+    let mut press = at(0.0, FORWARD);
+    press.button = true;
+    s.hold(&press, 3.5);
+    s.hold(&at(0.0, FORWARD), 1.5);
+    // Driving forward, then the same hold: refused.
+    s.hold(&at(20.0, FORWARD), 2.0);
+    let mut drive_press = at(20.0, FORWARD);
+    drive_press.button = true;
+    s.hold(&drive_press, 3.5);
+    let input = dir.path().join("frames.csv");
+    let output = dir.path().join("out.csv");
+    std::fs::write(&input, &s.text).unwrap();
+    let profile = example_profile(dir.path());
+    let out = torso(&[
+        "replay",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--profile",
+        profile.to_str().unwrap(),
+        "--input",
+        input.to_str().unwrap(),
+        "--output",
+        output.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("drive profile 2 (outdoor) selected"), "{err}");
+    assert!(
+        err.contains("drive profile not changed: the device is driving"),
+        "{err}"
+    );
+}

@@ -86,6 +86,8 @@ pub struct ReplaySummary {
     pub csv: String,
     /// The command `(v, w)` of every step, in order.
     pub commands: Vec<(f64, f64)>,
+    /// Drive-profile and offset-tracking notices: stream time and text.
+    pub notices: Vec<(f64, String)>,
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -144,6 +146,7 @@ pub fn run_frames<E: Into<ReplayError>>(
     let mut rows = 0;
     let mut calibrated = false;
     let mut commands = Vec::new();
+    let mut notices = Vec::new();
     for frame in frames {
         let f = frame.map_err(Into::into)?;
         rows += 1;
@@ -172,6 +175,9 @@ pub fn run_frames<E: Into<ReplayError>>(
         previous = o.state;
         write_row(&mut csv, f.t, &o);
         commands.push((o.v, o.w));
+        if let Some(n) = &o.notice {
+            notices.push((f.t, n.to_string()));
+        }
     }
     Ok(ReplaySummary {
         rows,
@@ -180,6 +186,7 @@ pub fn run_frames<E: Into<ReplayError>>(
         calibrated_profile: if calibrated { c.profile() } else { None },
         csv,
         commands,
+        notices,
     })
 }
 

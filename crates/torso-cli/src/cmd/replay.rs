@@ -96,6 +96,12 @@ pub fn run_replay(a: ReplayArgs) -> Result<()> {
             (e.t, format!("t={}: {text}", e.t))
         })
         .chain(summary.latches.iter().map(|l| (l.t, l.to_string())))
+        .chain(
+            summary
+                .notices
+                .iter()
+                .map(|(t, n)| (*t, format!("t={t}: {n}"))),
+        )
         .collect();
     notes.sort_by(|x, y| x.0.total_cmp(&y.0));
     for (_, note) in &notes {
