@@ -355,6 +355,41 @@ fn table() -> Vec<Case> {
             "--source hardware: t.toml has no [hardware] section",
         ),
         case(
+            &["run", "--source", "warp"],
+            &[],
+            "--source warp: expected sim, emulated, hardware or replay FILE.mcap",
+        ),
+        case(
+            &["run", "--source", "replay"],
+            &[],
+            "--source replay needs the log: --source replay FILE.mcap",
+        ),
+        case(
+            &["run", "--source", "sim", "x.mcap"],
+            &[],
+            "--source sim takes no file (got x.mcap)",
+        ),
+        case(
+            &["run", "--duration", "0"],
+            &[],
+            "--duration 0: expected a positive number of seconds",
+        ),
+        case(
+            &["run", "--source", "replay", "missing.mcap"],
+            &[],
+            "missing.mcap: No such file or directory",
+        ),
+        case(
+            &["run", "--source", "sim", "--fault", "adc-stall@1"],
+            &[],
+            "--fault injects faults into emulated hardware: use it with --source emulated",
+        ),
+        case(
+            &["run", "--source", "hardware", "--config", "t.toml"],
+            &[("t.toml", "[hardware]\nspi_device = \"/dev/no-such-spidev\"\n")],
+            "--source hardware: cannot open SPI device /dev/no-such-spidev",
+        ),
+        case(
             &["run", "--source", "emulated", "--fault", "adc-stall"],
             &[],
             "--fault adc-stall: expected KIND@SECONDS",

@@ -1,7 +1,7 @@
 //! End-to-end tests of `torso run` and `torso replay --input LOG.mcap`, running the real binary
 //! as a user would: a simulated run logged and replayed bit for bit, the log read by the
-//! standard Python MCAP readers (installed into the test venv by `./test.sh`), SIGTERM,
-//! fault injection through the runtime, and broken inputs.
+//! standard Python MCAP readers (installed into the test venv by `./test.sh`), SIGTERM and
+//! fault injection through the runtime. Broken inputs are rows of `bad_inputs.rs`.
 
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
@@ -223,8 +223,7 @@ fn sigterm_stops_a_simulated_run_cleanly_and_leaves_a_complete_log() {
 #[test]
 fn sigterm_stops_the_emulated_device_with_neutral_output_and_a_complete_log() {
     let out = sigterm("emulated");
-    let (a, b) = dac_volts(&out);
-    assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
+    assert_dac_at_centre(&out);
 }
 
 #[test]
@@ -261,38 +260,10 @@ fn a_log_cut_off_by_a_crash_replays_up_to_its_last_complete_step_and_says_so() {
     assert!(n > 0 && n < steps, "{n} of {steps}");
 }
 
-#[test]
-fn broken_inputs_are_refused_with_a_message_that_names_them() {
-    let dir = tempfile::tempdir().unwrap();
-    let junk = dir.path().join("junk.mcap");
-    std::fs::write(&junk, b"this is not a log").unwrap();
-    let j = junk.to_str().unwrap();
-    let missing = dir.path().join("missing.mcap");
-    let m = missing.to_str().unwrap();
-    let cases: &[(&[&str], &str)] = &[
-        (
-            &["run", "--source", "warp"],
-            "expected sim, emulated, hardware or replay",
-        ),
-        (
-            &["run", "--source", "replay"],
-            "--source replay needs the log",
-        ),
-        (&["run", "--source", "sim", "x.mcap"], "takes no file"),
-        (&["run", "--rate", "1000"], "at most 400 Hz"),
-        (&["run", "--duration", "0"], "positive number of seconds"),
-        (&["run", "--source", "replay", m], "missing.mcap"),
-        (&["run", "--source", "replay", j], "not a readable MCAP log"),
-        (&["replay", "--input", j], "not a readable MCAP log"),
-        (&["replay", "--input", m], "missing.mcap"),
-    ];
-    for (args, expect) in cases {
-        let o = torso(args);
-        let err = text(&o.stderr);
-        assert!(!o.status.success(), "{args:?} succeeded");
-        assert!(err.contains(expect), "{args:?}: {err}");
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
-    }
+/// The DAC holds the joystick centre, 2.5 V on both axes (the defaults' neutral).
+fn assert_dac_at_centre(stdout: &str) {
+    let (a, b) = dac_volts(stdout);
+    assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{stdout}");
 }
 
 /// The end report's drive line: the volts left on the DAC.
@@ -331,8 +302,7 @@ fn emulated_hardware_drives_the_simulated_device_through_the_real_drivers() {
     }
     assert!(out.contains("sample-to-command latency"), "{out}");
     // At the end the DAC holds the joystick centre: 2.5 V on both axes (the defaults).
-    let (a, b) = dac_volts(out);
-    assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
+    assert_dac_at_centre(out);
     assert!(out.contains("watchdog tripped 0 times"), "{out}");
     // The rider drove it, and the log replays bit for bit.
     let (_, csv) = run.replay();
@@ -397,8 +367,7 @@ fn assert_controlled_saf_4_stop(out: &str, rows: &[Vec<String>]) {
     );
     assert_eq!(v(rows.len() - 1), 0.0);
     if out.contains("drive: DAC") {
-        let (a, b) = dac_volts(out);
-        assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
+        assert_dac_at_centre(out);
     }
 }
 
@@ -434,8 +403,7 @@ fn saf_7_the_emulated_e_stop_line_stops_the_device_at_once() {
         (v(first), rows[first][3].parse::<f64>().unwrap()),
         (0.0, 0.0)
     );
-    let (a, b) = dac_volts(&out);
-    assert!((a - 2.5).abs() < 1e-3 && (b - 2.5).abs() < 1e-3, "{out}");
+    assert_dac_at_centre(&out);
 }
 
 #[test]
@@ -466,43 +434,4 @@ fn saf_10_a_stalled_loop_trips_the_watchdog_which_puts_the_drive_in_neutral() {
         .expect("an overrun row");
     let v = |k: usize| rows[k][2].parse::<f64>().unwrap().abs();
     assert!(v(i) <= v(i - 1), "no motion increase on an overrun");
-}
-
-#[test]
-fn hardware_source_names_what_is_missing() {
-    let dir = tempfile::tempdir().unwrap();
-    let o = torso(&["run", "--source", "hardware"]);
-    assert!(!o.status.success());
-    assert!(
-        text(&o.stderr).contains("no [hardware] section"),
-        "{}",
-        text(&o.stderr)
-    );
-    let cfg = dir.path().join("torso.toml");
-    std::fs::write(&cfg, "[hardware]\nspi_device = \"/dev/no-such-spidev\"\n").unwrap();
-    let o = torso(&[
-        "run",
-        "--source",
-        "hardware",
-        "--config",
-        cfg.to_str().unwrap(),
-    ]);
-    assert!(!o.status.success());
-    assert!(
-        text(&o.stderr).contains("/dev/no-such-spidev"),
-        "{}",
-        text(&o.stderr)
-    );
-    let o = torso(&["run", "--source", "sim", "--fault", "adc-stall@1"]);
-    assert!(
-        text(&o.stderr).contains("with --source emulated"),
-        "{}",
-        text(&o.stderr)
-    );
-    let o = torso(&["run", "--source", "emulated", "--fault", "adc-stall"]);
-    assert!(
-        text(&o.stderr).contains("KIND@SECONDS"),
-        "{}",
-        text(&o.stderr)
-    );
 }

@@ -34,26 +34,9 @@ pub struct ReplayArgs {
     pub(crate) save_profile: Option<PathBuf>,
 }
 
-fn is_mcap(path: &std::path::Path) -> bool {
-    let ext = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
-    let magic = std::fs::File::open(path)
-        .and_then(|mut f| {
-            let mut b = [0u8; 8];
-            std::io::Read::read_exact(&mut f, &mut b).map(|_| b)
-        })
-        .is_ok_and(|b| b[..] == mcap_magic());
-    ext || magic
-}
-
-fn mcap_magic() -> [u8; 8] {
-    [0x89, b'M', b'C', b'A', b'P', 0x30, b'\r', b'\n']
-}
-
 /// Runs `torso replay`.
 pub fn run_replay(a: ReplayArgs) -> Result<()> {
-    if is_mcap(&a.input) {
+    if torso_runtime::log::is_mcap(&a.input) {
         return super::replay_log::run(a);
     }
     let Some(output) = a.output.clone() else {

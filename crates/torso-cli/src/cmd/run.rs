@@ -200,29 +200,28 @@ pub fn run(a: RunArgs) -> Result<()> {
         ))
     });
     let given = a.profile.as_deref().map(read_profile_file).transpose()?;
+    if a.calibrate && given.is_some() {
+        bail!(
+            "--calibrate and --profile: give one (the rider either calibrates or brings the profile)"
+        );
+    }
+    // The simulated rider of the `sim` and `emulated` sources.
+    let rider = || -> Result<SimOptions> {
+        Ok(SimOptions {
+            world: super::ride::load_world(a.world.as_deref())?,
+            task: sim_task(a.task),
+            seed: a.seed,
+            rider: 0,
+            calibrate: a.calibrate,
+            profile: given.clone(),
+        })
+    };
+    // The controller starts with the profile the source's rider starts with (the given one,
+    // or the simulated rider's own; none with --calibrate).
     let (mut source, profile): (Box<dyn Source>, Option<ProfileFile>) = match kind {
         "sim" => {
-            let world = super::ride::load_world(a.world.as_deref())?;
-            let task = sim_task(a.task);
-            let calibrate = a.calibrate && given.is_none();
-            if a.calibrate && given.is_some() {
-                bail!(
-                    "--calibrate and --profile: give one (the rider either calibrates or brings the profile)"
-                );
-            }
-            let sim = SimSource::start(
-                &device,
-                SimOptions {
-                    world,
-                    task,
-                    seed: a.seed,
-                    rider: 0,
-                    calibrate,
-                    profile: given.clone(),
-                },
-            )
-            .map_err(anyhow::Error::msg)?;
-            let p = given.clone().or_else(|| sim.start_profile());
+            let sim = SimSource::start(&device, rider()?).map_err(anyhow::Error::msg)?;
+            let p = sim.start_profile();
             (Box::new(sim), p)
         }
         "replay" => {
@@ -237,27 +236,10 @@ pub fn run(a: RunArgs) -> Result<()> {
                 .iter()
                 .map(|f| Fault::parse(f).map_err(|e| anyhow::anyhow!("--fault {e}")))
                 .collect::<Result<Vec<_>>>()?;
-            if a.calibrate && given.is_some() {
-                bail!(
-                    "--calibrate and --profile: give one (the rider either calibrates or brings the profile)"
-                );
-            }
             let hardware = emulated_wiring(&cfg)?;
-            let (src, p) = EmulatedSource::start(
-                &device,
-                &hardware,
-                SimOptions {
-                    world: super::ride::load_world(a.world.as_deref())?,
-                    task: sim_task(a.task),
-                    seed: a.seed,
-                    rider: 0,
-                    calibrate: a.calibrate && given.is_none(),
-                    profile: given.clone(),
-                },
-                faults,
-            )
-            .map_err(anyhow::Error::msg)?;
-            (Box::new(src), given.clone().or(p))
+            let (src, p) = EmulatedSource::start(&device, &hardware, rider()?, faults)
+                .map_err(anyhow::Error::msg)?;
+            (Box::new(src), p)
         }
         "hardware" => {
             let Some(h) = &cfg.hardware else {

@@ -62,6 +62,20 @@ pub enum ReadError {
     },
 }
 
+/// `path` names an MCAP file: it ends in `.mcap` or starts with the MCAP magic bytes.
+pub fn is_mcap(path: &Path) -> bool {
+    let named = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    named
+        || std::fs::File::open(path)
+            .and_then(|mut f| {
+                let mut b = [0u8; 8];
+                std::io::Read::read_exact(&mut f, &mut b).map(|_| b)
+            })
+            .is_ok_and(|b| b[..] == *mcap::MAGIC)
+}
+
 /// Reads `path`.
 pub fn read_log(path: &Path) -> Result<LoggedRun, ReadError> {
     let bytes = std::fs::read(path).map_err(|e| ReadError::Io {

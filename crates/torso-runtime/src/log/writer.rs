@@ -53,12 +53,12 @@ pub enum Record {
         /// What it returned.
         output: Output,
     },
-    /// The profile in force after an accepted direction calibration (TOML text).
+    /// The profile in force after an accepted direction calibration.
     Profile {
         /// Step time (s).
         t: f64,
-        /// The profile.
-        toml: String,
+        /// The profile (written as TOML by the logger thread).
+        profile: torso_core::profile::ProfileFile,
     },
     /// A loop or runtime event in words.
     Event {
@@ -260,7 +260,7 @@ impl Channels {
                 frame,
                 output,
             } => self.step(step, &frame, &output)?,
-            Record::Profile { t, toml } => {
+            Record::Profile { t, profile } => {
                 let ns = self.at(t);
                 self.json(
                     "/torso/calibration",
@@ -270,7 +270,7 @@ impl Channels {
                         kind: "profile".into(),
                         accepted: true,
                         reason: None,
-                        profile_toml: Some(toml),
+                        profile_toml: Some(crate::files::profile_toml(&profile)),
                     },
                 )?;
             }

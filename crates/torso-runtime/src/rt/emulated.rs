@@ -158,7 +158,6 @@ pub struct EmulatedSource {
     estop_in: torso_io::adda::Button<EmuLine>,
     reverse_is_high: bool,
     faults: Vec<(Fault, f64, bool)>,
-    stalls: u32,
 }
 
 impl EmulatedSource {
@@ -241,7 +240,6 @@ impl EmulatedSource {
                 estop_line,
                 reverse_is_high: hardware.drive.reverse_high,
                 faults: faults.into_iter().map(|(f, t)| (f, t, false)).collect(),
-                stalls: 0,
             },
             profile,
         ))
@@ -267,7 +265,6 @@ impl EmulatedSource {
                 Fault::Estop => self.estop_line.set(true),
                 Fault::LoopStall(d) => {
                     // The loop itself stops here: nothing feeds the watchdog meanwhile.
-                    self.stalls += 1;
                     std::thread::sleep(Duration::from_secs_f64(d));
                 }
             }
@@ -278,15 +275,9 @@ impl EmulatedSource {
         DriveVolts {
             a: self.outputs.volts(Channel::A),
             b: self.outputs.volts(Channel::B),
-            left_reverse: self.dirs.0.high() == self.reverse_high(),
-            right_reverse: self.dirs.1.high() == self.reverse_high(),
-        }
-    }
-
-    fn reverse_high(&self) -> bool {
-        match self.mapping {
-            DriveMapping::WheelSpeeds(_) => self.reverse_is_high,
-            DriveMapping::Joystick(_) => true,
+            // The joystick mapping reads no direction lines.
+            left_reverse: self.dirs.0.high() == self.reverse_is_high,
+            right_reverse: self.dirs.1.high() == self.reverse_is_high,
         }
     }
 }
@@ -331,7 +322,7 @@ impl Source for EmulatedSource {
         self.drive.shutdown();
     }
 
-    fn sample_age(&self, _t: f64) -> Option<f64> {
+    fn sample_age(&self) -> Option<f64> {
         self.slots.newest().map(|at| at.elapsed().as_secs_f64())
     }
 

@@ -37,6 +37,8 @@ pub struct HardwareSource {
     estop: Option<Button<CdevPin>>,
     led: Led<CdevPin>,
     led_on: Option<bool>,
+    /// Loop time of the last read (s), for the LED's blinking.
+    t: f64,
     button_errors: u64,
 }
 
@@ -122,6 +124,7 @@ impl HardwareSource {
             estop,
             led,
             led_on: None,
+            t: 0.0,
             button_errors: 0,
         })
     }
@@ -133,6 +136,7 @@ impl Source for HardwareSource {
     }
 
     fn read(&mut self, t: f64) -> Result<Frame, Ended> {
+        self.t = t;
         let pressed = match self.button.pressed() {
             Ok(p) => p,
             Err(_) => {
@@ -153,7 +157,8 @@ impl Source for HardwareSource {
 
     fn apply(&mut self, output: &Output, _profile: Option<&ProfileFile>) {
         self.drive.send(output.v, output.w);
-        let blink = (output.cue.phase_left_s * 2.0).fract() < 0.5;
+        // Blinking: on for the first half of every half second.
+        let blink = (self.t * 2.0).fract() < 0.5;
         let on = match output.state {
             State::Armed | State::Driving => true,
             State::Calibrating | State::Fault | State::Estop => blink,
@@ -170,7 +175,7 @@ impl Source for HardwareSource {
         let _ = self.led.set(false);
     }
 
-    fn sample_age(&self, _t: f64) -> Option<f64> {
+    fn sample_age(&self) -> Option<f64> {
         self.slots.newest().map(|at| at.elapsed().as_secs_f64())
     }
 

@@ -84,7 +84,7 @@ pub fn run_loop(
             _ => None,
         };
         source.apply(&out, profile.as_ref());
-        if let Some(age) = source.sample_age(ticker.now()) {
+        if let Some(age) = source.sample_age() {
             stats.record_latency(age);
         }
         if let Some(r) = out.rule.map(|r| r.id())
@@ -106,11 +106,9 @@ pub fn run_loop(
             });
         }
         if let Some(l) = logger {
-            if let Some(p) = &profile {
-                l.log(Record::Profile {
-                    t,
-                    toml: crate::files::profile_toml(p),
-                });
+            if let Some(p) = profile {
+                // Written out as TOML on the logger thread, not here.
+                l.log(Record::Profile { t, profile: p });
             }
             l.log(Record::Step {
                 step,

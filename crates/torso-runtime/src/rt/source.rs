@@ -19,8 +19,9 @@ pub trait Source {
     fn apply(&mut self, output: &Output, profile: Option<&torso_core::profile::ProfileFile>);
     /// Puts the drive in neutral (shutdown, any fault of the runtime itself).
     fn neutral(&mut self);
-    /// The age (s) of the newest sample in the last frame, when the source timestamps arrivals.
-    fn sample_age(&self, _t: f64) -> Option<f64> {
+    /// The age (s) of the newest sample in the last frame, now, when the source timestamps
+    /// arrivals.
+    fn sample_age(&self) -> Option<f64> {
         None
     }
     /// Lines to print at the end (the source's own counters).

@@ -6,17 +6,22 @@
 use crate::ride::sensors::quat_rpy;
 use torso_core::bend::Quat;
 use torso_core::config::Device;
-use torso_core::controller::{Controller, Inputs};
+use torso_core::controller::{Controller, Inputs, Output};
 use torso_core::profile::ProfileFile;
 
 /// How fast the ideal rider of [`command_delay`] leans (rad/s): 90 °/s.
 pub const LEAN_RATE_RADPS: f64 = std::f64::consts::FRAC_PI_2;
 
-/// The command delay (s) of `device`: an ideal rider with the example profile, pressing the
-/// centre sensor, armed in the dead zone, leans from upright to 2° beyond `θ_FM` at
-/// [`LEAN_RATE_RADPS`]; the delay is the time from the start of the lean until `v` first
-/// reaches 63 % of its value 3 s later. `None` if the device never drives.
-pub fn command_delay(device: &Device) -> Option<Delays> {
+/// Runs the ideal rider of `device` (the example profile, pressing the centre sensor, base
+/// level) bending to `theta(t)` through `Controller::step` at the loop rate from `t = 0` to
+/// `end`, handing each step's output to `each` until it returns `Some`. `None` if the device
+/// cannot be set up or `each` never answers.
+fn ideal_ride<R>(
+    device: &Device,
+    end: f64,
+    theta: impl Fn(f64) -> f64,
+    mut each: impl FnMut(f64, &Output) -> Option<R>,
+) -> Option<R> {
     let n = device.fsr_count();
     let profile = ProfileFile::neutral(n);
     let mut c = Controller::new(device.clone(), Some(&profile)).ok()?;
@@ -29,32 +34,47 @@ pub fn command_delay(device: &Device) -> Option<Delays> {
         .map(|(i, _)| i)?;
     let mut volts = vec![0.0; n];
     volts[mid] = device.divider.volts_from_conductance_us(60.0);
-    let bend = device.theta_fm_default + 2f64.to_radians();
-    let base = Quat::IDENTITY;
-    let step_at = 2.0;
-    let run_for = step_at + 3.0;
-    let mut v = Vec::new();
     let mut k = 0u64;
     loop {
         let t = k as f64 * dt;
-        if t > run_for {
-            break;
+        if t > end {
+            return None;
         }
-        // As fast as a rider leans (90 °/s; an instant step would read as a fall, SAF-3).
-        let theta = ((t - step_at).max(0.0) * LEAN_RATE_RADPS).min(bend);
-        let bar = quat_rpy(0.0, theta, 0.0);
         let out = c.step(
             &Inputs {
                 fsr_volts: Some(&volts),
-                bar: Some(bar),
-                base: Some(base),
+                bar: Some(quat_rpy(0.0, theta(t), 0.0)),
+                base: Some(Quat::IDENTITY),
                 ..Inputs::default()
             },
             t,
         );
-        v.push((t, out.v, out.v_smooth));
+        if let Some(r) = each(t, &out) {
+            return Some(r);
+        }
         k += 1;
     }
+}
+
+/// How far the ideal rider bends: 2° beyond `θ_FM`, full speed.
+fn full_bend(device: &Device) -> f64 {
+    device.theta_fm_default + 2f64.to_radians()
+}
+
+/// The command delay (s) of `device`: an ideal rider with the example profile, pressing the
+/// centre sensor, armed in the dead zone, leans from upright to 2° beyond `θ_FM` at
+/// [`LEAN_RATE_RADPS`]; the delay is the time from the start of the lean until `v` first
+/// reaches 63 % of its value 3 s later. `None` if the device never drives.
+pub fn command_delay(device: &Device) -> Option<Delays> {
+    let bend = full_bend(device);
+    let step_at = 2.0;
+    let mut v = Vec::new();
+    // As fast as a rider leans (90 °/s; an instant step would read as a fall, SAF-3).
+    let lean = |t: f64| ((t - step_at).max(0.0) * LEAN_RATE_RADPS).min(bend);
+    ideal_ride(device, step_at + 3.0, lean, |t, out| {
+        v.push((t, out.v, out.v_smooth));
+        None::<()>
+    });
     let last = *v.last()?;
     if last.1 <= 1e-6 {
         return None;
@@ -75,50 +95,30 @@ pub fn command_delay(device: &Device) -> Option<Delays> {
 /// the return until the command sent is exactly zero. `None` if the device never drives or
 /// never stops within 5 s.
 pub fn stop_delay(device: &Device) -> Option<f64> {
-    let n = device.fsr_count();
-    let profile = ProfileFile::neutral(n);
-    let mut c = Controller::new(device.clone(), Some(&profile)).ok()?;
-    let dt = 1.0 / device.rate_hz;
-    let mid = device
-        .locations
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        .map(|(i, _)| i)?;
-    let mut volts = vec![0.0; n];
-    volts[mid] = device.divider.volts_from_conductance_us(60.0);
-    let bend = device.theta_fm_default + 2f64.to_radians();
+    let bend = full_bend(device);
     let (lean_at, back_at, end) = (2.0, 5.0, 10.0);
-    let mut moving = false;
-    let mut k = 0u64;
-    loop {
-        let t = k as f64 * dt;
-        if t > end {
-            return None;
-        }
-        let theta = if t < back_at {
+    let theta = |t: f64| {
+        if t < back_at {
             ((t - lean_at).max(0.0) * LEAN_RATE_RADPS).min(bend)
         } else {
             (bend - (t - back_at) * LEAN_RATE_RADPS).max(0.0)
-        };
-        let out = c.step(
-            &Inputs {
-                fsr_volts: Some(&volts),
-                bar: Some(quat_rpy(0.0, theta, 0.0)),
-                base: Some(Quat::IDENTITY),
-                ..Inputs::default()
-            },
-            t,
-        );
+        }
+    };
+    let mut moving = false;
+    ideal_ride(device, end, theta, |t, out| {
         if t < back_at {
             moving = out.v > 1e-3;
+            None
         } else if !moving {
-            return None;
+            // Never drove: give up at once.
+            Some(None)
         } else if out.v == 0.0 {
-            return Some(t - back_at);
+            Some(Some(t - back_at))
+        } else {
+            None
         }
-        k += 1;
-    }
+    })
+    .flatten()
 }
 
 /// The two delays [`command_delay`] measures.

@@ -312,6 +312,43 @@ pub fn run(a: RideArgs) -> Result<()> {
     Ok(())
 }
 
+/// One variant of a comparison: the same riders on device `d`, with the ideal rider's delays.
+struct Variant {
+    report: summary::Report,
+    json: serde_json::Map<String, serde_json::Value>,
+    text: String,
+}
+
+fn ride_variant(
+    world: &World,
+    d: &Device,
+    profile: Option<&ProfileFile>,
+    specs: &[SessionSpec],
+    label: &str,
+) -> Result<Variant> {
+    let Some(delay) = torso_sim::ride::probe::command_delay(d) else {
+        bail!("{label}: the ideal rider's step never produced a command");
+    };
+    let stop = torso_sim::ride::probe::stop_delay(d);
+    let metrics = simulate(world, d, profile, specs, label, &|_| Ok(()))?;
+    let report = summary::Report::build(&metrics);
+    let all = report.json();
+    let text = format!(
+        "{label}: command delay {:.3} s (filter alone {:.3} s), stop delay {}\n{}",
+        delay.command_s,
+        delay.smoothed_s,
+        stop.map_or("-".to_string(), |s| format!("{s:.3} s")),
+        report.table()
+    );
+    let mut json = serde_json::Map::new();
+    json.insert("command_delay_s".into(), delay.command_s.into());
+    json.insert("smoothing_delay_s".into(), delay.smoothed_s.into());
+    json.insert("stop_delay_s".into(), stop.into());
+    json.insert("interfaces".into(), all["interfaces"].clone());
+    json.insert("wilcoxon".into(), all["wilcoxon"].clone());
+    Ok(Variant { report, json, text })
+}
+
 fn compare_smoothing(
     a: &RideArgs,
     world: &World,
@@ -328,23 +365,9 @@ fn compare_smoothing(
     ] {
         let mut d = device.clone();
         d.smoothing = mode;
-        let Some(delay) = torso_sim::ride::probe::command_delay(&d) else {
-            bail!("smoothing {name}: the ideal rider's step never produced a command");
-        };
-        let metrics = simulate(world, &d, profile, specs, name, &|_| Ok(()))?;
-        let report = summary::Report::build(&metrics);
-        lines.push_str(&format!(
-            "smoothing {name:5} command delay {:.3} s (filter alone {:.3} s)\n{}",
-            delay.command_s,
-            delay.smoothed_s,
-            report.table()
-        ));
-        let mut v = serde_json::Map::new();
-        v.insert("command_delay_s".into(), delay.command_s.into());
-        v.insert("smoothing_delay_s".into(), delay.smoothed_s.into());
-        v.insert("interfaces".into(), report.json()["interfaces"].clone());
-        v.insert("wilcoxon".into(), report.json()["wilcoxon"].clone());
-        variants.insert(name.into(), serde_json::Value::Object(v));
+        let v = ride_variant(world, &d, profile, specs, &format!("smoothing {name}"))?;
+        lines.push_str(&v.text);
+        variants.insert(name.into(), serde_json::Value::Object(v.json));
     }
     match a.format {
         Format::Json => println!(
@@ -467,26 +490,12 @@ fn compare_option(
             .validate()
             .map_err(|e| anyhow::anyhow!("{} {name}: {e}", key.key()))?;
         let label = format!("{} {name}", key.key());
-        let Some(delay) = torso_sim::ride::probe::command_delay(&d) else {
-            bail!("{label}: the ideal rider's step never produced a command");
-        };
-        let stop = torso_sim::ride::probe::stop_delay(&d);
-        let metrics = simulate(world, &d, profile, specs, &label, &|_| Ok(()))?;
-        let report = summary::Report::build(&metrics);
-        let json = report.json();
-        lines.push_str(&format!(
-            "{label}: command delay {:.3} s (filter alone {:.3} s), stop delay {}\n{}",
-            delay.command_s,
-            delay.smoothed_s,
-            stop.map_or("-".to_string(), |s| format!("{s:.3} s")),
-            report.table()
-        ));
-        let mut v = serde_json::Map::new();
-        v.insert("command_delay_s".into(), delay.command_s.into());
-        v.insert("smoothing_delay_s".into(), delay.smoothed_s.into());
-        v.insert("stop_delay_s".into(), stop.into());
-        v.insert("interfaces".into(), json["interfaces"].clone());
-        v.insert("wilcoxon".into(), json["wilcoxon"].clone());
+        let Variant {
+            report,
+            json: mut v,
+            text,
+        } = ride_variant(world, &d, profile, specs, &label)?;
+        lines.push_str(&text);
         if let Some(base) = &baseline {
             v.insert("torso_vs_off".into(), report.paired(base, "torso"));
             lines.push_str(&format!(
