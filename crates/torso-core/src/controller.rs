@@ -57,6 +57,28 @@ pub struct Inputs<'a> {
     pub estop: bool,
     /// The reset input is active (SAF-8 acts on its rising edge).
     pub reset: bool,
+    /// A remote e-stop link the configuration requires (a heartbeat), or
+    /// [`RemoteLink::Unused`]. `Waiting` keeps the device from arming (SAF-1); `Silent` is a
+    /// stale input (SAF-4: controlled stop, `fault`, latched until the link is back and reset).
+    pub remote_link: RemoteLink,
+    /// A request from outside the button (the rider's display) to start this calibration,
+    /// accepted exactly when the button's gesture for it would be (disarmed or armed, no
+    /// calibration running). It commands nothing but the calibration's zero (SAF-11).
+    pub calibrate: Option<CalibrationKind>,
+}
+
+/// The state of a remote e-stop link whose messages double as a heartbeat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RemoteLink {
+    /// No such link is configured.
+    #[default]
+    Unused,
+    /// Configured, no message yet: the device may not arm.
+    Waiting,
+    /// Messages arrive within the heartbeat time.
+    Alive,
+    /// No message for longer than the heartbeat time: a stale input (SAF-4).
+    Silent,
 }
 
 /// Which calibration.
@@ -526,7 +548,7 @@ impl Controller {
         let intake = self.take_in(inp, tick.now);
         let bending = self.bending(intake.fresh_bar, tick.now);
         let mapped = self.map_and_smooth(bending.theta_b, tick.dt, tick.now);
-        let calib = self.gestures_and_calibration(inp.button, tick.now, &intake, &bending, &mapped);
+        let calib = self.gestures_and_calibration(inp, tick.now, &intake, &bending, &mapped);
         let (d, mut calib) = self.supervise(inp, tick, &intake, &bending, &mapped, calib);
         if let Some(n) = self.track_offsets(&d, &intake, &mapped, tick.now) {
             calib.notice = Some(n);
@@ -597,8 +619,12 @@ impl Controller {
         let age = |at: Option<f64>, limit: f64| at.is_some_and(|a| now - a > limit);
         let stale = age(self.fsr_at, lim.fsr_timeout_s)
             || age(self.bar_at, lim.imu_timeout_s)
-            || age(self.base_at, lim.imu_timeout_s);
-        let sources_seen = self.fsr_at.is_some() && self.bar_at.is_some() && self.base_at.is_some();
+            || age(self.base_at, lim.imu_timeout_s)
+            || inp.remote_link == RemoteLink::Silent;
+        let sources_seen = self.fsr_at.is_some()
+            && self.bar_at.is_some()
+            && self.base_at.is_some()
+            && inp.remote_link != RemoteLink::Waiting;
         Intake {
             implausible,
             fresh_g,
@@ -723,7 +749,7 @@ impl Controller {
     /// Stage 4: button gestures (only while disarmed or armed) and the running calibrations.
     fn gestures_and_calibration(
         &mut self,
-        button: bool,
+        inp: &Inputs<'_>,
         now: f64,
         intake: &Intake,
         bending: &Bending,
@@ -732,7 +758,12 @@ impl Controller {
         let n = self.device.fsr_count();
         let mut event = None;
         let mut notice = None;
-        let gesture = self.gestures.update(button, now);
+        // A request from the display stands for the gesture that starts the same calibration.
+        let requested = inp.calibrate.map(|k| match k {
+            CalibrationKind::Neutral => Gesture::Long,
+            CalibrationKind::Direction => Gesture::Double,
+        });
+        let gesture = self.gestures.update(inp.button, now).or(requested);
         if gesture == Some(Gesture::Hold) {
             notice = self.select_next_profile(now);
         } else if let Some(g) = gesture

@@ -123,6 +123,7 @@ fn controller_steps_allocate_nothing(device: torso_core::config::Device) {
             button: *button,
             estop: false,
             reset: false,
+            ..Default::default()
         };
         let o = c.step(&inputs, i as f64 * 0.01);
         acc += o.v + o.w;

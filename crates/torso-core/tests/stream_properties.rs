@@ -198,6 +198,7 @@ fn check_stream(
                     button: seg.button,
                     estop: seg.estop,
                     reset: seg.reset,
+                    ..Default::default()
                 };
                 let o = c.step(&inputs, t);
                 prop_assert!(o.v.is_finite() && o.w.is_finite());

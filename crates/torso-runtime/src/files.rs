@@ -50,6 +50,14 @@ pub enum FileError {
         /// Which key and what was expected.
         source: ConfigError,
     },
+    /// A `[ros2]` or `[display]` value is out of range.
+    #[error("{path}: {source}")]
+    Live {
+        /// The file.
+        path: PathBuf,
+        /// Which key and what was expected.
+        source: crate::live::config::LiveConfigError,
+    },
     /// A `[hardware]` value is out of range or inconsistent.
     #[error("{path}: {source}")]
     Hardware {
@@ -75,9 +83,18 @@ struct TorsoToml {
     control_loop: torso_core::config::LoopSection,
     joystick: torso_core::config::JoystickSection,
     hardware: Option<crate::hardware::HardwareSection>,
+    ros2: Option<crate::live::config::Ros2Section>,
+    display: Option<crate::live::config::DisplaySection>,
 }
 
-fn split(t: TorsoToml) -> (DeviceConfig, Option<crate::hardware::HardwareSection>) {
+/// The runtime's own sections of `torso.toml`.
+type RuntimeSections = (
+    Option<crate::hardware::HardwareSection>,
+    Option<crate::live::config::Ros2Section>,
+    Option<crate::live::config::DisplaySection>,
+);
+
+fn split(t: TorsoToml) -> (DeviceConfig, RuntimeSections) {
     (
         DeviceConfig {
             fsr: t.fsr,
@@ -87,12 +104,12 @@ fn split(t: TorsoToml) -> (DeviceConfig, Option<crate::hardware::HardwareSection
             control_loop: t.control_loop,
             joystick: t.joystick,
         },
-        t.hardware,
+        (t.hardware, t.ros2, t.display),
     )
 }
 
 fn from_text(path: &Path, text: &str) -> Result<LoadedConfig, FileError> {
-    let (file, hardware) = split(parse::<TorsoToml>(path, text)?);
+    let (file, (hardware, ros2, display)) = split(parse::<TorsoToml>(path, text)?);
     let device = file.validate().map_err(|source| FileError::Invalid {
         path: path.to_path_buf(),
         source,
@@ -104,10 +121,22 @@ fn from_text(path: &Path, text: &str) -> Result<LoadedConfig, FileError> {
                 source,
             })?;
     }
+    let live = |source| FileError::Live {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Some(r) = &ros2 {
+        r.validate().map_err(live)?;
+    }
+    if let Some(d) = &display {
+        d.validate().map_err(live)?;
+    }
     Ok(LoadedConfig {
         file,
         device,
         hardware,
+        ros2,
+        display,
         path: Some(path.to_path_buf()),
     })
 }
@@ -121,6 +150,10 @@ pub struct LoadedConfig {
     pub device: Device,
     /// `[hardware]`, when the file has one.
     pub hardware: Option<crate::hardware::HardwareSection>,
+    /// `[ros2]`, when the file has one.
+    pub ros2: Option<crate::live::config::Ros2Section>,
+    /// `[display]`, when the file has one.
+    pub display: Option<crate::live::config::DisplaySection>,
     /// Where it came from (`None` for the built-in defaults).
     pub path: Option<PathBuf>,
 }
@@ -206,6 +239,8 @@ pub fn load_config(path: Option<&Path>) -> Result<LoadedConfig, FileError> {
             file,
             device,
             hardware: None,
+            ros2: None,
+            display: None,
             path: None,
         });
     };
@@ -259,17 +294,29 @@ pub fn profile_toml(profile: &ProfileFile) -> String {
 pub fn config_toml(config: &LoadedConfig) -> String {
     let mut text = toml::to_string(&config.file)
         .unwrap_or_else(|e| format!("# not representable as TOML: {e}\n"));
-    if let Some(h) = &config.hardware {
-        #[derive(serde::Serialize)]
-        struct Wrap<'a> {
-            hardware: &'a crate::hardware::HardwareSection,
-        }
-        match toml::to_string(&Wrap { hardware: h }) {
+    #[derive(serde::Serialize)]
+    struct Wrap<'a> {
+        #[serde(skip_serializing_if = "Option::is_none")]
+        hardware: Option<&'a crate::hardware::HardwareSection>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ros2: Option<&'a crate::live::config::Ros2Section>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        display: Option<&'a crate::live::config::DisplaySection>,
+    }
+    let w = Wrap {
+        hardware: config.hardware.as_ref(),
+        ros2: config.ros2.as_ref(),
+        display: config.display.as_ref(),
+    };
+    if w.hardware.is_some() || w.ros2.is_some() || w.display.is_some() {
+        match toml::to_string(&w) {
             Ok(t) => {
                 text.push('\n');
                 text.push_str(&t);
             }
-            Err(e) => text.push_str(&format!("# [hardware] not representable as TOML: {e}\n")),
+            Err(e) => text.push_str(&format!(
+                "# runtime sections not representable as TOML: {e}\n"
+            )),
         }
     }
     text

@@ -12,10 +12,10 @@ use csv::StringRecord;
 use std::path::{Path, PathBuf};
 use torso_core::Channels;
 use torso_core::bend::Quat;
-use torso_core::controller::Inputs;
+use torso_core::controller::{CalibrationKind, Inputs, RemoteLink};
 
 /// One row of a recorded stream.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Frame {
     /// The row's timestamp (s).
     pub t: f64,
@@ -31,6 +31,10 @@ pub struct Frame {
     pub estop: bool,
     /// Reset level.
     pub reset: bool,
+    /// The remote e-stop link's heartbeat state (not a CSV column: `unused` in recordings).
+    pub remote_link: RemoteLink,
+    /// A calibration requested from the display this step (not a CSV column).
+    pub calibrate: Option<CalibrationKind>,
 }
 
 impl Frame {
@@ -43,6 +47,8 @@ impl Frame {
             button: self.button,
             estop: self.estop,
             reset: self.reset,
+            remote_link: self.remote_link,
+            calibrate: self.calibrate,
         }
     }
 }
@@ -322,6 +328,7 @@ impl<R: std::io::Read> FrameReader<R> {
             button: self.level(rec, line, c.button, 0)?,
             estop: self.level(rec, line, c.estop, 1)?,
             reset: self.level(rec, line, c.reset, 2)?,
+            ..Default::default()
         })
     }
 }

@@ -9,6 +9,7 @@
 pub mod files;
 pub mod frames;
 pub mod hardware;
+pub mod live;
 pub mod log;
 pub mod replay;
 pub mod rt;

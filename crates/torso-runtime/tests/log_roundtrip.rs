@@ -31,6 +31,7 @@ fn frames(n: usize) -> Vec<Frame> {
                 button: k % 50 < 3,
                 estop: false,
                 reset: k == 120,
+                ..Default::default()
             }
         })
         .collect()
@@ -55,6 +56,7 @@ fn write(path: &std::path::Path, frames: &[Frame]) -> Vec<(f64, f64)> {
             step: k as u64,
             frame: f.clone(),
             output: o,
+            pose: None,
         });
     }
     let dropped = log.dropped();

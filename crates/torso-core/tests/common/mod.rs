@@ -5,7 +5,7 @@
 
 use torso_core::bend::Quat;
 use torso_core::config::{Device, DeviceConfig};
-use torso_core::controller::{Controller, Inputs, Output};
+use torso_core::controller::{CalibrationKind, Controller, Inputs, Output, RemoteLink};
 use torso_core::profile::ProfileFile;
 use torso_core::rad_from_deg;
 
@@ -33,6 +33,10 @@ pub struct Frame {
     pub bar_q: Option<Quat>,
     /// Jump to `theta_deg` at once instead of moving there at a rider's pace.
     pub jump: bool,
+    /// The remote e-stop link.
+    pub remote_link: RemoteLink,
+    /// A calibration requested from the display.
+    pub calibrate: Option<CalibrationKind>,
 }
 
 impl Frame {
@@ -49,6 +53,8 @@ impl Frame {
             volts: None,
             bar_q: None,
             jump: false,
+            remote_link: RemoteLink::Unused,
+            calibrate: None,
         }
     }
 }
@@ -118,6 +124,8 @@ impl Rig {
             button: f.button,
             estop: f.estop,
             reset: f.reset,
+            remote_link: f.remote_link,
+            calibrate: f.calibrate,
         };
         let o = self.c.step(&inputs, t);
         self.last = Some(o.clone());

@@ -9,7 +9,7 @@
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use torso_core::bend::Quat;
 use torso_core::calibration::{CalPosture, CuePhase};
-use torso_core::controller::Output;
+use torso_core::controller::{CalibrationKind, Output, RemoteLink};
 use torso_core::deg_from_rad;
 
 use crate::frames::Frame;
@@ -93,6 +93,22 @@ pub struct InputsMsg {
     pub estop: bool,
     /// Reset level.
     pub reset: bool,
+    /// The remote e-stop link: `waiting`, `alive` or `silent`; absent when none is configured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remote_link: Option<String>,
+    /// A calibration the display asked for this step (`neutral`, `direction`); absent if none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibrate: Option<String>,
+}
+
+/// The log's word for a remote link state (`None`: no link configured).
+fn link_name(l: RemoteLink) -> Option<String> {
+    match l {
+        RemoteLink::Unused => None,
+        RemoteLink::Waiting => Some("waiting".into()),
+        RemoteLink::Alive => Some("alive".into()),
+        RemoteLink::Silent => Some("silent".into()),
+    }
 }
 
 impl InputsMsg {
@@ -107,6 +123,8 @@ impl InputsMsg {
             button: f.button,
             estop: f.estop,
             reset: f.reset,
+            remote_link: link_name(f.remote_link),
+            calibrate: f.calibrate.map(|k| k.name().to_string()),
         }
     }
 
@@ -134,6 +152,27 @@ impl InputsMsg {
                 Some(c)
             }
         };
+        let remote_link = match self.remote_link.as_deref() {
+            None => RemoteLink::Unused,
+            Some("waiting") => RemoteLink::Waiting,
+            Some("alive") => RemoteLink::Alive,
+            Some("silent") => RemoteLink::Silent,
+            Some(other) => {
+                return Err(format!(
+                    "remote_link is {other:?}: expected waiting, alive or silent"
+                ));
+            }
+        };
+        let calibrate = match self.calibrate.as_deref() {
+            None => None,
+            Some("neutral") => Some(CalibrationKind::Neutral),
+            Some("direction") => Some(CalibrationKind::Direction),
+            Some(other) => {
+                return Err(format!(
+                    "calibrate is {other:?}: expected neutral or direction"
+                ));
+            }
+        };
         Ok(Frame {
             t: self.t.0,
             fsr,
@@ -142,6 +181,8 @@ impl InputsMsg {
             button: self.button,
             estop: self.estop,
             reset: self.reset,
+            remote_link,
+            calibrate,
         })
     }
 }
@@ -300,7 +341,7 @@ pub fn schema(topic: &str) -> String {
     let body = match topic {
         "/torso/config" => r#""config_toml":{"type":"string"},"profile_toml":{"type":["string","null"]},"source":{"type":"string"},"rate_hz":{"type":"number"},"torso_version":{"type":"string"}"#.to_string(),
         "/torso/inputs" => format!(
-            r#""step":{{"type":"integer"}},"t":{NUM},"fsr_volts":{{"type":["array","null"],"items":{NUM}}},"bar":{quat},"base":{quat},"button":{{"type":"boolean"}},"estop":{{"type":"boolean"}},"reset":{{"type":"boolean"}}"#
+            r#""step":{{"type":"integer"}},"t":{NUM},"fsr_volts":{{"type":["array","null"],"items":{NUM}}},"bar":{quat},"base":{quat},"button":{{"type":"boolean"}},"estop":{{"type":"boolean"}},"reset":{{"type":"boolean"}},"remote_link":{{"enum":["waiting","alive","silent"]}},"calibrate":{{"enum":["neutral","direction"]}}"#
         ),
         "/torso/state" => {
             let mut s = String::from(r#""step":{"type":"integer"}"#);
@@ -326,13 +367,21 @@ pub fn schema(topic: &str) -> String {
             }
             s
         }
+        "/torso/sim" => {
+            let mut s = String::from(r#""t":{"type":"number"}"#);
+            for k in ["x", "y", "heading", "v", "w"] {
+                s.push_str(&format!(r#","{k}":{{"type":"number"}}"#));
+            }
+            s
+        }
+        "/torso/course" => r#""points":{"type":"array","items":{"type":"array","items":{"type":"number"},"minItems":2,"maxItems":2}}"#.to_string(),
         _ => String::new(),
     };
     format!(r#"{{"type":"object","properties":{{{body}}}}}"#)
 }
 
 /// The JSON topics of the log.
-pub const JSON_TOPICS: [&str; 7] = [
+pub const JSON_TOPICS: [&str; 9] = [
     "/torso/config",
     "/torso/inputs",
     "/torso/state",
@@ -340,7 +389,56 @@ pub const JSON_TOPICS: [&str; 7] = [
     "/torso/events",
     "/torso/calibration",
     "/torso/loop",
+    "/torso/sim",
+    "/torso/course",
 ];
+
+/// `/torso/sim`: where the simulated device is (simulation only).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimMsg {
+    /// Step time (s).
+    pub t: f64,
+    /// Position (m).
+    pub x: f64,
+    /// Position (m).
+    pub y: f64,
+    /// Heading (rad, counter-clockwise from +x).
+    pub heading: f64,
+    /// Linear speed (m/s).
+    pub v: f64,
+    /// Angular speed (rad/s).
+    pub w: f64,
+}
+
+impl SimMsg {
+    /// The message for a pose at step time `t`.
+    pub fn new(t: f64, p: &crate::rt::source::Pose) -> SimMsg {
+        SimMsg {
+            t,
+            x: p.x,
+            y: p.y,
+            heading: p.heading,
+            v: p.v,
+            w: p.w,
+        }
+    }
+}
+
+/// `/torso/course`: the simulated task's reference path, once (empty for tasks without one).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CourseMsg {
+    /// Points `[x, y]` (m).
+    pub points: Vec<[f64; 2]>,
+}
+
+impl CourseMsg {
+    /// The message for a path.
+    pub fn new(points: &[(f64, f64)]) -> CourseMsg {
+        CourseMsg {
+            points: points.iter().map(|&(x, y)| [x, y]).collect(),
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -365,6 +463,8 @@ mod tests {
                 button: true,
                 estop: false,
                 reset: false,
+                remote_link: RemoteLink::Alive,
+                calibrate: Some(CalibrationKind::Neutral),
             },
         ))
         .unwrap();
@@ -403,6 +503,8 @@ mod tests {
             button: false,
             estop: true,
             reset: false,
+            remote_link: RemoteLink::Silent,
+            calibrate: Some(CalibrationKind::Direction),
         };
         let text = serde_json::to_string(&InputsMsg::new(7, &f)).unwrap();
         let back: InputsMsg = serde_json::from_str(&text).unwrap();

@@ -4,7 +4,8 @@
 //! dropped silently.
 
 use super::json::{
-    CalibrationMsg, ConfigMsg, EventMsg, FsrMsg, InputsMsg, JSON_TOPICS, LoopMsg, StateMsg, schema,
+    CalibrationMsg, ConfigMsg, CourseMsg, EventMsg, FsrMsg, InputsMsg, JSON_TOPICS, LoopMsg,
+    SimMsg, StateMsg, schema,
 };
 use super::ros::{Imu, Twist, imu_schema, to_cdr, twist_schema};
 use crate::frames::Frame;
@@ -52,7 +53,11 @@ pub enum Record {
         frame: Frame,
         /// What it returned.
         output: Output,
+        /// Where the simulated device was (simulation only).
+        pose: Option<crate::rt::source::Pose>,
     },
+    /// The simulated task's reference path `(x, y)` (m), once.
+    Course(Vec<(f64, f64)>),
     /// The profile in force after an accepted direction calibration.
     Profile {
         /// Step time (s).
@@ -259,7 +264,18 @@ impl Channels {
                 step,
                 frame,
                 output,
-            } => self.step(step, &frame, &output)?,
+                pose,
+            } => {
+                self.step(step, &frame, &output)?;
+                if let Some(p) = pose {
+                    let ns = self.at(frame.t);
+                    self.json("/torso/sim", ns, &SimMsg::new(frame.t, &p))?;
+                }
+            }
+            Record::Course(points) => {
+                let ns = self.at(0.0);
+                self.json("/torso/course", ns, &CourseMsg::new(&points))?;
+            }
             Record::Profile { t, profile } => {
                 let ns = self.at(t);
                 self.json(

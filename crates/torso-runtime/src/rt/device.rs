@@ -218,6 +218,7 @@ impl Slots {
             button,
             estop: false,
             reset: false,
+            ..Default::default()
         }
     }
 

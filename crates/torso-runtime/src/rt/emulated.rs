@@ -287,6 +287,14 @@ impl Source for EmulatedSource {
         "emulated"
     }
 
+    fn pose(&self) -> Option<super::source::Pose> {
+        self.link.pose()
+    }
+
+    fn course(&self) -> Option<&[(f64, f64)]> {
+        self.link.course()
+    }
+
     fn read(&mut self, t: f64) -> Result<Frame, Ended> {
         self.inject(t);
         let truth = self.link.recv()?;

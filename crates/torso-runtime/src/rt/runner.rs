@@ -7,6 +7,7 @@ use super::clock::Ticker;
 use super::source::Source;
 use super::stats::LoopStats;
 use super::status::{Status, StatusWriter};
+use crate::live::{Bus, RemoteInputs};
 use crate::log::{Logger, Record};
 use std::sync::atomic::{AtomicBool, Ordering};
 use torso_core::controller::{CalibrationEvent, CalibrationKind, Controller};
@@ -35,13 +36,28 @@ pub struct LoopReport {
     pub rules: Vec<&'static str>,
 }
 
-/// Where the loop's records and status go (both optional, neither ever waited on).
+/// Where the loop's records and status go and where remote inputs come from (all optional,
+/// none ever waited on).
 #[derive(Default)]
 pub struct Outlets<'a> {
     /// The MCAP logger.
     pub logger: Option<&'a Logger>,
     /// The live status board.
     pub status: Option<&'a mut StatusWriter>,
+    /// The live views (ROS 2, Foxglove, display).
+    pub bus: Option<&'a Bus>,
+    /// Remote e-stop, heartbeat and calibration requests, merged into each step's frame.
+    pub remote: Option<&'a mut RemoteInputs>,
+}
+
+/// Hands a record to the live views and the logger.
+fn emit(logger: Option<&Logger>, bus: Option<&Bus>, r: Record) {
+    if let Some(b) = bus {
+        b.publish(&r);
+    }
+    if let Some(l) = logger {
+        l.log(r);
+    }
 }
 
 /// Runs the loop until the duration, the end of the source or `stop`.
@@ -53,7 +69,13 @@ pub fn run_loop(
     stop: &AtomicBool,
     opts: LoopOptions,
 ) -> LoopReport {
-    let Outlets { logger, mut status } = outlets;
+    let Outlets {
+        logger,
+        mut status,
+        bus,
+        mut remote,
+    } = outlets;
+    let mut course_sent = false;
     let period = 1.0 / opts.rate_hz;
     let mut stats = LoopStats::default();
     let t0 = ticker.now();
@@ -78,6 +100,19 @@ pub fn run_loop(
             Err(e) => break e.0,
         };
         frame.t = t;
+        if let Some(r) = remote.as_deref_mut() {
+            for text in r.apply(&mut frame, t) {
+                emit(
+                    logger,
+                    bus,
+                    Record::Event {
+                        t,
+                        kind: "remote",
+                        text,
+                    },
+                );
+            }
+        }
         let out = controller.step(&frame.inputs(), t);
         let profile = match &out.event {
             Some(CalibrationEvent::Accepted(CalibrationKind::Direction)) => controller.profile(),
@@ -105,16 +140,22 @@ pub fn run_loop(
                 delta: out.delta,
             });
         }
-        if let Some(l) = logger {
-            if let Some(p) = profile {
-                // Written out as TOML on the logger thread, not here.
-                l.log(Record::Profile { t, profile: p });
-            }
-            l.log(Record::Step {
+        if !course_sent && let Some(c) = source.course() {
+            course_sent = true;
+            emit(logger, bus, Record::Course(c.to_vec()));
+        }
+        if let Some(p) = profile {
+            // Written out as TOML on the logger thread, not here.
+            emit(logger, bus, Record::Profile { t, profile: p });
+        }
+        if logger.is_some() || bus.is_some() {
+            let r = Record::Step {
                 step,
                 frame,
                 output: out,
-            });
+                pose: source.pose(),
+            };
+            emit(logger, bus, r);
         }
         step += 1;
         let done = ticker.now();
@@ -180,15 +221,7 @@ mod tests {
                 return Err(Ended("out of samples".into()));
             }
             self.reads.push(t);
-            Ok(Frame {
-                t: 0.0,
-                fsr: None,
-                bar: None,
-                base: None,
-                button: false,
-                estop: false,
-                reset: false,
-            })
+            Ok(Frame::default())
         }
         fn apply(&mut self, _o: &Output, _p: Option<&ProfileFile>) {}
         fn neutral(&mut self) {

@@ -3,9 +3,10 @@
 //! sensor inputs of that step and waits for the command, which it then applies to the simulated
 //! device. The controller is the loop's: the simulation has none of its own.
 
-use super::source::{Ended, Source};
+use super::source::{Ended, Pose, Source};
 use crate::frames::Frame;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::{Arc, OnceLock};
 use std::thread::JoinHandle;
 use torso_core::config::Device;
 use torso_core::controller::{Controller, Inputs, Output};
@@ -20,7 +21,9 @@ struct Reply {
 
 /// The simulation's side: sends the inputs, waits for the loop's output.
 struct Rendezvous {
-    inputs: SyncSender<Frame>,
+    inputs: SyncSender<(Frame, Pose)>,
+    pose: Pose,
+    course: Arc<OnceLock<Vec<(f64, f64)>>>,
     replies: Receiver<Reply>,
     profile: Option<ProfileFile>,
     idle: Output,
@@ -39,8 +42,9 @@ impl Brain for Rendezvous {
             button: inputs.button,
             estop: inputs.estop,
             reset: inputs.reset,
+            ..Default::default()
         };
-        if self.closed || self.inputs.send(frame).is_err() {
+        if self.closed || self.inputs.send((frame, self.pose)).is_err() {
             self.closed = true;
             return self.idle.clone();
         }
@@ -65,6 +69,20 @@ impl Brain for Rendezvous {
     fn stopped(&self) -> bool {
         self.closed
     }
+
+    fn course(&mut self, reference: &[(f64, f64)]) {
+        let _ = self.course.set(reference.to_vec());
+    }
+
+    fn pose(&mut self, [x, y, heading, v, w]: [f64; 5]) {
+        self.pose = Pose {
+            x,
+            y,
+            heading,
+            v,
+            w,
+        };
+    }
 }
 
 /// What the simulated rider does.
@@ -87,7 +105,9 @@ pub struct SimOptions {
 /// The simulation thread and the loop's end of the rendezvous with it: the `sim` source uses
 /// its inputs directly, the `emulated` source puts them into the emulated chips.
 pub struct SimLink {
-    inputs: Receiver<Frame>,
+    inputs: Receiver<(Frame, Pose)>,
+    pose: Option<Pose>,
+    course: Arc<OnceLock<Vec<(f64, f64)>>>,
     replies: Option<SyncSender<Reply>>,
     thread: Option<JoinHandle<Session>>,
     /// The profile the simulated rider starts with (`None` with `calibrate`).
@@ -139,11 +159,15 @@ impl SimLink {
             seed: o.seed,
         };
         let (world, dev, profile) = (o.world, device.clone(), start_profile.clone());
+        let course = Arc::new(OnceLock::new());
+        let sim_course = course.clone();
         let thread = std::thread::Builder::new()
             .name("torso-sim".into())
             .spawn(move || {
                 let mut brain = Rendezvous {
                     inputs: in_tx,
+                    pose: Pose::default(),
+                    course: sim_course,
                     replies: re_rx,
                     profile: profile.clone(),
                     idle,
@@ -154,6 +178,8 @@ impl SimLink {
             .map_err(|e| e.to_string())?;
         Ok(SimLink {
             inputs: in_rx,
+            pose: None,
+            course,
             replies: Some(re_tx),
             thread: Some(thread),
             start_profile,
@@ -177,8 +203,9 @@ impl SimLink {
     /// The simulated world's sensor truth for this step (waits for the simulation's step).
     pub fn recv(&mut self) -> Result<Frame, Ended> {
         match self.inputs.recv() {
-            Ok(f) => {
+            Ok((f, pose)) => {
                 self.pending = true;
+                self.pose = Some(pose);
                 Ok(f)
             }
             Err(_) => Err(Ended(format!(
@@ -201,6 +228,16 @@ impl SimLink {
                 profile: profile.cloned(),
             });
         }
+    }
+
+    /// The simulated device's pose at the last step received.
+    pub fn pose(&self) -> Option<Pose> {
+        self.pose
+    }
+
+    /// The task's reference path, once the simulation has started.
+    pub fn course(&self) -> Option<&[(f64, f64)]> {
+        self.course.get().map(Vec::as_slice)
     }
 
     /// The simulated rider's name.
@@ -246,5 +283,13 @@ impl Source for SimSource {
 
     fn report(&self) -> Vec<String> {
         vec![format!("simulated rider {}", self.link.rider)]
+    }
+
+    fn pose(&self) -> Option<Pose> {
+        self.link.pose()
+    }
+
+    fn course(&self) -> Option<&[(f64, f64)]> {
+        self.link.course()
     }
 }

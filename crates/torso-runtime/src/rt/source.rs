@@ -4,6 +4,21 @@
 use crate::frames::Frame;
 use torso_core::controller::Output;
 
+/// Where a simulated device is (a real one does not know): for displays and the log.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Pose {
+    /// Position (m).
+    pub x: f64,
+    /// Position (m).
+    pub y: f64,
+    /// Heading (rad, counter-clockwise from +x).
+    pub heading: f64,
+    /// Linear speed (m/s).
+    pub v: f64,
+    /// Angular speed (rad/s).
+    pub w: f64,
+}
+
 /// Why a source cannot go on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ended(pub String);
@@ -22,6 +37,14 @@ pub trait Source {
     /// The age (s) of the newest sample in the last frame, now, when the source timestamps
     /// arrivals.
     fn sample_age(&self) -> Option<f64> {
+        None
+    }
+    /// The simulated device's pose at the last frame (`None`: not a simulation).
+    fn pose(&self) -> Option<Pose> {
+        None
+    }
+    /// The simulated task's reference path `(x, y)` (m), once the simulation has started.
+    fn course(&self) -> Option<&[(f64, f64)]> {
         None
     }
     /// Lines to print at the end (the source's own counters).

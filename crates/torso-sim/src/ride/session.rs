@@ -49,6 +49,11 @@ pub trait Brain {
     fn stopped(&self) -> bool {
         false
     }
+    /// The task's reference path `(x, y)` (m; empty for tasks without one), once at the start.
+    fn course(&mut self, _reference: &[(f64, f64)]) {}
+    /// Where the simulated device is before this step's command: `x`, `y` (m), heading (rad),
+    /// and its speeds `v` (m/s), `w` (rad/s). For displays; it cannot change the session.
+    fn pose(&mut self, _pose: [f64; 5]) {}
 }
 
 impl Brain for Controller {
@@ -112,6 +117,9 @@ pub fn run_with(
     let torso = iface == Interface::Torso;
     let calibrate = torso && profile.is_none() && !faults.skip_calibration;
     let plan = plan(world, device, spec, calibrate);
+    if let Some(c) = controller.as_deref_mut() {
+        c.course(&plan.reference);
+    }
     let outer = device.locations.iter().fold(0.0f64, |m, s| m.max(s.abs()));
     let reach = world.torso_rider.reach * outer;
     let natural = [-reach, -reach / 2.0, 0.0, reach / 2.0, reach];
@@ -410,9 +418,11 @@ pub fn run_with(
                     button: buttons.level(t),
                     estop: false,
                     reset: t < buttons.reset_until,
+                    ..Default::default()
                 };
                 let cmd = match controller.as_deref_mut() {
                     Some(c) => {
+                        c.pose([vehicle.x, vehicle.y, vehicle.heading, vehicle.v, vehicle.w]);
                         let o = c.step(&inputs, t);
                         // Calibration events drive the rider's script.
                         if let Some(ev) = &o.event {

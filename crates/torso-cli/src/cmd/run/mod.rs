@@ -21,6 +21,8 @@ use torso_runtime::rt::{LoopOptions, Monotonic, Outlets, Source, run_loop, statu
 use torso_runtime::{LoadedConfig, check_output, config_from_text, load_config, read_profile_file};
 use torso_sim::ride::Task;
 
+mod live;
+
 /// The highest loop rate `torso run` accepts (Hz).
 pub const MAX_RATE_HZ: f64 = 400.0;
 
@@ -82,6 +84,8 @@ pub struct RunArgs {
     /// not a failure, without the privileges.
     #[arg(long, value_name = "PRIORITY")]
     realtime: Option<u8>,
+    #[command(flatten)]
+    live: live::LiveArgs,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -277,18 +281,16 @@ pub fn run(a: RunArgs) -> Result<()> {
     let start_unix_ns = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
+    let config_msg = ConfigMsg {
+        config_toml: config_toml(&cfg),
+        profile_toml: profile.as_ref().map(profile_toml),
+        source: source.name().to_string(),
+        rate_hz: device.rate_hz,
+        torso_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let mut live = live::start(&a.live, &cfg, &config_msg)?;
     let logger = match &a.log {
-        Some(path) => Some(Logger::create(
-            path,
-            &ConfigMsg {
-                config_toml: config_toml(&cfg),
-                profile_toml: profile.as_ref().map(profile_toml),
-                source: source.name().to_string(),
-                rate_hz: device.rate_hz,
-                torso_version: env!("CARGO_PKG_VERSION").to_string(),
-            },
-            start_unix_ns,
-        )?),
+        Some(path) => Some(Logger::create(path, &config_msg, start_unix_ns)?),
         None => None,
     };
     if let Some(prio) = a.realtime {
@@ -334,6 +336,8 @@ pub fn run(a: RunArgs) -> Result<()> {
         Outlets {
             logger: logger.as_ref(),
             status: Some(&mut board),
+            bus: (!live.bus.is_empty()).then_some(&live.bus),
+            remote: Some(&mut live.remote),
         },
         &STOP,
         LoopOptions {
@@ -388,6 +392,9 @@ pub fn run(a: RunArgs) -> Result<()> {
         println!("sample-to-command latency: {l}");
     }
     for line in source.report() {
+        println!("{line}");
+    }
+    for line in live.views.report() {
         println!("{line}");
     }
     if let Some((path, n)) = messages {

@@ -1,0 +1,85 @@
+//! The live side of `torso run`: the options that open the running loop to the outside (the
+//! ROS 2 node, the Foxglove live view, the rider's display) and the remote inputs they feed
+//! back. Each view subscribes to the loop's bus before the loop starts; none is ever waited on.
+
+use anyhow::{Result, bail};
+use clap::Args;
+use std::sync::Arc;
+use torso_runtime::LoadedConfig;
+use torso_runtime::live::{Bus, Remote, RemoteInputs};
+use torso_runtime::log::json::ConfigMsg;
+
+/// The live options of `torso run`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct LiveArgs {
+    /// Start a ROS 2 node (pure Rust DDS; `[ros2]` of the config: domain, interfaces,
+    /// heartbeat). Publishes /cmd_vel, /imu/bar, /imu/base, /torso/state, /torso/fsr;
+    /// subscribes /torso/estop.
+    #[arg(long)]
+    pub ros2: bool,
+    /// Serve the run live to Foxglove over its WebSocket protocol at this address, with the
+    /// channels of the MCAP log (e.g. 127.0.0.1:8765).
+    #[arg(long, value_name = "ADDR")]
+    pub foxglove: Option<String>,
+    /// Serve the rider's display at this address (e.g. 127.0.0.1:8080): open it in a browser.
+    #[arg(long, value_name = "ADDR")]
+    pub display: Option<String>,
+}
+
+/// The running live views; dropping it stops them.
+#[derive(Default)]
+pub struct Views {
+    /// Lines to print at the end (what each view did).
+    handles: Vec<Box<dyn View>>,
+}
+
+/// A running live view.
+pub trait View {
+    /// What it did, for the end-of-run report.
+    fn report(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+impl Views {
+    /// The end-of-run lines of every view.
+    pub fn report(&self) -> Vec<String> {
+        self.handles.iter().flat_map(|h| h.report()).collect()
+    }
+}
+
+/// What the loop needs from the live side.
+pub struct Live {
+    /// The bus the views subscribed to.
+    pub bus: Bus,
+    /// Remote inputs, merged into every frame.
+    pub remote: RemoteInputs,
+    /// The views themselves.
+    pub views: Views,
+}
+
+/// Starts the views `a` asks for. `config` is what the log's `/torso/config` holds.
+pub fn start(a: &LiveArgs, cfg: &LoadedConfig, _config: &ConfigMsg) -> Result<Live> {
+    let bus = Bus::new();
+    let remote = Remote::new();
+    let heartbeat = if a.ros2 {
+        cfg.ros2.as_ref().and_then(|r| r.estop_heartbeat_s)
+    } else {
+        None
+    };
+    let views = Views::default();
+    if a.ros2 {
+        bail!("--ros2: not built yet");
+    }
+    if a.foxglove.is_some() {
+        bail!("--foxglove: not built yet");
+    }
+    if a.display.is_some() {
+        bail!("--display: not built yet");
+    }
+    Ok(Live {
+        bus,
+        remote: RemoteInputs::new(Arc::clone(&remote), heartbeat),
+        views,
+    })
+}
