@@ -14,7 +14,7 @@ step "cargo clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
 step "Python test peers in .venv (scripts/requirements-test.txt)"
-if ! .venv/bin/python -c 'import mcap, mcap_ros2' 2>/dev/null; then
+if ! .venv/bin/python -c 'import mcap, mcap_ros2, websockets' 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
 fi

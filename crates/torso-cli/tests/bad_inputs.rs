@@ -400,6 +400,26 @@ fn table() -> Vec<Case> {
             "t.toml: `hardware.adc_channels[4]`: expected an input 0 to 7, found 9",
         ),
         case(
+            &["run", "--foxglove", "localhost"],
+            &[],
+            "--foxglove localhost: expected HOST:PORT, e.g. 127.0.0.1:8765",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[ros2]\ndomain_id = 300\n")],
+            "t.toml: `ros2.domain_id`: expected 0 to 232, found 300",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[ros2]\ninterfaces = [\"eth0\"]\n")],
+            "t.toml: `ros2.interfaces[0]`: expected the IP address of a network interface",
+        ),
+        case(
+            &["config", "check", "t.toml"],
+            &[("t.toml", "[display]\nrate_hz = 5.0\n")],
+            "t.toml: `display.rate_hz`: expected 20 to 60 (Hz), found 5",
+        ),
+        case(
             &["config", "check", "t.toml"],
             &[("t.toml", "[hardware]\nled_line = 17\n")],
             "t.toml: `hardware.led_line`: expected a line not already used by hardware.drdy_line, found 17",

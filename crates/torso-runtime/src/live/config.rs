@@ -40,7 +40,7 @@ pub const MAX_DOMAIN_ID: u16 = 232;
 
 /// A `[ros2]` or `[display]` value out of range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{key} = {got}: expected {expected}")]
+#[error("`{key}`: expected {expected}, found {got}")]
 pub struct LiveConfigError {
     /// The dotted key.
     pub key: String,

@@ -5,6 +5,8 @@
 
 pub mod bus;
 pub mod config;
+#[cfg(feature = "foxglove")]
+pub mod foxglove;
 pub mod remote;
 
 pub use bus::Bus;

@@ -3,6 +3,7 @@
 //! calibrations, configuration and loop statistics, so that a log opens in Foxglove and the
 //! standard readers and replays with nothing else.
 
+pub mod encode;
 pub mod json;
 pub mod reader;
 pub mod ros;

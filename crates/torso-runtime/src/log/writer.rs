@@ -3,11 +3,8 @@
 //! queue full is counted (and the count is reported at the end and written into the log), never
 //! dropped silently.
 
-use super::json::{
-    CalibrationMsg, ConfigMsg, CourseMsg, EventMsg, FsrMsg, InputsMsg, JSON_TOPICS, LoopMsg,
-    SimMsg, StateMsg, schema,
-};
-use super::ros::{Imu, Twist, imu_schema, to_cdr, twist_schema};
+use super::encode::{Encoder, Message, channels};
+use super::json::{ConfigMsg, LoopMsg};
 use crate::frames::Frame;
 use mcap::records::MessageHeader;
 use std::collections::BTreeMap;
@@ -18,8 +15,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
-use torso_core::controller::{CalibrationEvent, Output};
-use torso_core::supervisor::State;
+use torso_core::controller::Output;
 
 /// Steps the queue holds (10 s at 100 Hz) before the logger counts a drop.
 pub const QUEUE_STEPS: usize = 1000;
@@ -169,14 +165,18 @@ impl Drop for Logger {
 struct Channels {
     w: mcap::Writer<BufWriter<File>>,
     ids: BTreeMap<&'static str, u16>,
+    encoder: Encoder,
+    buf: Vec<Message>,
     seq: u32,
-    start_ns: u64,
     last_flush: u64,
     messages: u64,
-    previous: Option<State>,
 }
 
 type McapResult<T> = Result<T, mcap::McapError>;
+
+fn encode_error(e: super::encode::EncodeError) -> mcap::McapError {
+    mcap::McapError::Io(std::io::Error::other(e.to_string()))
+}
 
 impl Channels {
     fn open(out: BufWriter<File>, start_ns: u64) -> McapResult<Channels> {
@@ -187,185 +187,69 @@ impl Channels {
             .chunk_size(Some(256 * 1024))
             .create(out)?;
         let mut ids = BTreeMap::new();
+        let mut schemas: BTreeMap<String, u16> = BTreeMap::new();
         let none = BTreeMap::new();
-        let twist = w.add_schema(
-            "geometry_msgs/msg/Twist",
-            "ros2msg",
-            twist_schema().as_bytes(),
-        )?;
-        let imu = w.add_schema("sensor_msgs/msg/Imu", "ros2msg", imu_schema().as_bytes())?;
-        ids.insert("/cmd_vel", w.add_channel(twist, "/cmd_vel", "cdr", &none)?);
-        ids.insert("/imu/bar", w.add_channel(imu, "/imu/bar", "cdr", &none)?);
-        ids.insert("/imu/base", w.add_channel(imu, "/imu/base", "cdr", &none)?);
-        for topic in JSON_TOPICS {
-            let name = format!("torso{}", topic.replace("/torso/", "/").replace('/', "."));
-            let s = w.add_schema(&name, "jsonschema", schema(topic).as_bytes())?;
-            ids.insert(topic, w.add_channel(s, topic, "json", &none)?);
+        for c in channels() {
+            let schema_id = match schemas.get(&c.schema_name) {
+                Some(&id) => id,
+                None => {
+                    let id =
+                        w.add_schema(&c.schema_name, c.schema_encoding, c.schema.as_bytes())?;
+                    schemas.insert(c.schema_name.clone(), id);
+                    id
+                }
+            };
+            ids.insert(
+                c.topic,
+                w.add_channel(schema_id, c.topic, c.message_encoding, &none)?,
+            );
         }
         Ok(Channels {
             w,
             ids,
+            encoder: Encoder::new(start_ns),
+            buf: Vec::new(),
             seq: 0,
-            start_ns,
             last_flush: start_ns,
             messages: 0,
-            previous: None,
         })
     }
 
-    fn at(&self, t: f64) -> u64 {
-        let t = if t.is_finite() && t > 0.0 { t } else { 0.0 };
-        self.start_ns.saturating_add((t * 1e9) as u64)
-    }
-
-    fn put(&mut self, topic: &'static str, ns: u64, data: &[u8]) -> McapResult<()> {
-        let Some(&channel_id) = self.ids.get(topic) else {
-            return Ok(());
-        };
-        self.seq = self.seq.wrapping_add(1);
-        self.messages += 1;
-        self.w.write_to_known_channel(
-            &MessageHeader {
-                channel_id,
-                sequence: self.seq,
-                log_time: ns,
-                publish_time: ns,
-            },
-            data,
-        )
-    }
-
-    fn json<T: serde::Serialize>(&mut self, topic: &'static str, ns: u64, m: &T) -> McapResult<()> {
-        let bytes = serde_json::to_vec(m)
-            .map_err(|e| mcap::McapError::Io(std::io::Error::other(format!("{topic}: {e}"))))?;
-        self.put(topic, ns, &bytes)
-    }
-
-    fn config(&mut self, c: &ConfigMsg) -> McapResult<()> {
-        self.json("/torso/config", self.start_ns, c)
-    }
-
-    fn event(&mut self, t: f64, kind: &str, text: String) -> McapResult<()> {
-        let ns = self.at(t);
-        self.json(
-            "/torso/events",
-            ns,
-            &EventMsg {
-                t,
-                kind: kind.to_string(),
-                text,
-            },
-        )
-    }
-
-    fn record(&mut self, r: Record) -> McapResult<()> {
-        match r {
-            Record::Step {
-                step,
-                frame,
-                output,
-                pose,
-            } => {
-                self.step(step, &frame, &output)?;
-                if let Some(p) = pose {
-                    let ns = self.at(frame.t);
-                    self.json("/torso/sim", ns, &SimMsg::new(frame.t, &p))?;
-                }
-            }
-            Record::Course(points) => {
-                let ns = self.at(0.0);
-                self.json("/torso/course", ns, &CourseMsg::new(&points))?;
-            }
-            Record::Profile { t, profile } => {
-                let ns = self.at(t);
-                self.json(
-                    "/torso/calibration",
-                    ns,
-                    &CalibrationMsg {
-                        t,
-                        kind: "profile".into(),
-                        accepted: true,
-                        reason: None,
-                        profile_toml: Some(crate::files::profile_toml(&profile)),
-                    },
-                )?;
-            }
-            Record::Event { t, kind, text } => self.event(t, kind, text)?,
-            Record::Loop(m) => {
-                let ns = self.last_flush.max(self.start_ns);
-                self.json("/torso/loop", ns, &m)?;
-            }
+    fn write_buffered(&mut self) -> McapResult<()> {
+        for m in std::mem::take(&mut self.buf) {
+            let Some(&channel_id) = self.ids.get(m.topic) else {
+                continue;
+            };
+            self.seq = self.seq.wrapping_add(1);
+            self.messages += 1;
+            self.w.write_to_known_channel(
+                &MessageHeader {
+                    channel_id,
+                    sequence: self.seq,
+                    log_time: m.log_ns,
+                    publish_time: m.log_ns,
+                },
+                &m.data,
+            )?;
         }
         Ok(())
     }
 
-    fn step(&mut self, step: u64, f: &Frame, o: &Output) -> McapResult<()> {
-        let t = f.t;
-        let ns = self.at(t);
-        self.json("/torso/inputs", ns, &InputsMsg::new(step, f))?;
-        self.json("/torso/state", ns, &StateMsg::new(step, t, o))?;
-        let cdr =
-            |e: cdr_encoding::Error| mcap::McapError::Io(std::io::Error::other(e.to_string()));
-        self.put(
-            "/cmd_vel",
-            ns,
-            &to_cdr(&Twist::planar(o.v, o.w)).map_err(cdr)?,
-        )?;
-        for (topic, frame, q) in [("/imu/bar", "bar", f.bar), ("/imu/base", "base", f.base)] {
-            if let Some(q) = q {
-                let m = Imu::orientation(ns, frame, [q.w, q.x, q.y, q.z]);
-                self.put(topic, ns, &to_cdr(&m).map_err(cdr)?)?;
-            }
-        }
-        if let Some(v) = &f.fsr {
-            let m = FsrMsg {
-                t,
-                volts: v.iter().map(|&x| super::json::Num(x)).collect(),
-            };
-            self.json("/torso/fsr", ns, &m)?;
-        }
-        if self.previous != Some(o.state) {
-            let why = o.rule.map(|r| format!(" ({})", r.id())).unwrap_or_default();
-            let kind = if matches!(o.state, State::Fault | State::Estop) {
-                "fault"
-            } else {
-                "state"
-            };
-            self.event(t, kind, format!("{}{why}", o.state.name()))?;
-            self.previous = Some(o.state);
-        }
-        if let Some(n) = &o.notice {
-            self.event(t, "notice", n.to_string())?;
-        }
-        if let Some(e) = &o.event {
-            let (kind, accepted, reason) = match e {
-                CalibrationEvent::Started(k) => (k.name(), false, Some("started".to_string())),
-                CalibrationEvent::Accepted(k) => (k.name(), true, None),
-                CalibrationEvent::Rejected(k, why) => (k.name(), false, Some(why.to_string())),
-            };
-            let text = match e {
-                CalibrationEvent::Started(k) => format!("{} calibration started", k.name()),
-                CalibrationEvent::Accepted(k) => format!("{} calibration accepted", k.name()),
-                CalibrationEvent::Rejected(k, why) => {
-                    format!("{} calibration rejected: {why}", k.name())
-                }
-            };
-            self.event(t, "calibration", text)?;
-            if !matches!(e, CalibrationEvent::Started(_)) {
-                self.json(
-                    "/torso/calibration",
-                    ns,
-                    &CalibrationMsg {
-                        t,
-                        kind: kind.to_string(),
-                        accepted,
-                        reason,
-                        profile_toml: None,
-                    },
-                )?;
-            }
-        }
-        if ns.saturating_sub(self.last_flush) >= FLUSH_EVERY_NS {
+    fn config(&mut self, c: &ConfigMsg) -> McapResult<()> {
+        self.encoder
+            .config(c, &mut self.buf)
+            .map_err(encode_error)?;
+        self.write_buffered()
+    }
+
+    fn record(&mut self, r: Record) -> McapResult<()> {
+        self.encoder
+            .record(&r, &mut self.buf)
+            .map_err(encode_error)?;
+        self.write_buffered()?;
+        let ns = self.encoder.last_ns();
+        if matches!(r, Record::Step { .. }) && ns.saturating_sub(self.last_flush) >= FLUSH_EVERY_NS
+        {
             // Close the chunk and push it to the disk: a crash loses at most this much.
             self.w.flush()?;
             self.last_flush = ns;

@@ -58,21 +58,54 @@ pub struct Live {
     pub views: Views,
 }
 
-/// Starts the views `a` asks for. `config` is what the log's `/torso/config` holds.
-pub fn start(a: &LiveArgs, cfg: &LoadedConfig, _config: &ConfigMsg) -> Result<Live> {
-    let bus = Bus::new();
+/// Queue of a live view (records): 2 s at 100 Hz with a few messages each.
+const VIEW_QUEUE: usize = 1000;
+
+#[cfg(feature = "foxglove")]
+impl View for torso_runtime::live::foxglove::FoxgloveView {
+    fn report(&self) -> Vec<String> {
+        vec![format!(
+            "foxglove: served ws://{} ({} messages)",
+            self.addr(),
+            self.sent()
+        )]
+    }
+}
+
+#[cfg(feature = "foxglove")]
+fn foxglove(addr: &str, bus: &mut Bus, config: &ConfigMsg, start_ns: u64) -> Result<Box<dyn View>> {
+    let rx = bus.subscribe("foxglove", VIEW_QUEUE);
+    let v = torso_runtime::live::foxglove::FoxgloveView::start(addr, rx, config, start_ns)?;
+    eprintln!(
+        "foxglove: ws://{} (Foxglove: Open connection, Foxglove WebSocket)",
+        v.addr()
+    );
+    Ok(Box::new(v))
+}
+
+#[cfg(not(feature = "foxglove"))]
+fn foxglove(_: &str, _: &mut Bus, _: &ConfigMsg, _: u64) -> Result<Box<dyn View>> {
+    bail!("--foxglove: this torso was built without the `foxglove` feature")
+}
+
+/// Starts the views `a` asks for. `config` is what the log's `/torso/config` holds and
+/// `start_ns` the wall-clock time of step time 0.
+pub fn start(a: &LiveArgs, cfg: &LoadedConfig, config: &ConfigMsg, start_ns: u64) -> Result<Live> {
+    let mut bus = Bus::new();
     let remote = Remote::new();
     let heartbeat = if a.ros2 {
         cfg.ros2.as_ref().and_then(|r| r.estop_heartbeat_s)
     } else {
         None
     };
-    let views = Views::default();
+    let mut views = Views::default();
     if a.ros2 {
         bail!("--ros2: not built yet");
     }
-    if a.foxglove.is_some() {
-        bail!("--foxglove: not built yet");
+    if let Some(addr) = &a.foxglove {
+        views
+            .handles
+            .push(foxglove(addr, &mut bus, config, start_ns)?);
     }
     if a.display.is_some() {
         bail!("--display: not built yet");

@@ -288,7 +288,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         rate_hz: device.rate_hz,
         torso_version: env!("CARGO_PKG_VERSION").to_string(),
     };
-    let mut live = live::start(&a.live, &cfg, &config_msg)?;
+    let mut live = live::start(&a.live, &cfg, &config_msg, start_unix_ns)?;
     let logger = match &a.log {
         Some(path) => Some(Logger::create(path, &config_msg, start_unix_ns)?),
         None => None,

@@ -1,0 +1,223 @@
+//! The Foxglove live view of `torso run --foxglove ADDR`: the run's records, encoded by the
+//! log's own [`Encoder`](crate::log::encode::Encoder) into the log's channels (same topics,
+//! schemas and bytes as the MCAP file), served over the Foxglove WebSocket protocol by the
+//! Foxglove SDK, so the layouts an engineer uses for recordings work live. It runs on its own
+//! thread (and the SDK's runtime), fed by the bus; the control loop never waits for it.
+
+use crate::log::Record;
+use crate::log::encode::{Encoder, channels};
+use crate::log::json::ConfigMsg;
+use foxglove::{Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// A live view that could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum FoxgloveError {
+    /// The address is not `HOST:PORT`.
+    #[error("--foxglove {addr}: expected HOST:PORT, e.g. 127.0.0.1:8765")]
+    Address {
+        /// What was given.
+        addr: String,
+    },
+    /// A channel could not be declared.
+    #[error("--foxglove: channel {topic}: {message}")]
+    Channel {
+        /// Its topic.
+        topic: &'static str,
+        /// What the SDK said.
+        message: String,
+    },
+    /// The server could not bind or start.
+    #[error("--foxglove {addr}: cannot serve there: {message}")]
+    Start {
+        /// The address.
+        addr: String,
+        /// What the SDK said.
+        message: String,
+    },
+    /// The view's thread could not start.
+    #[error("--foxglove: cannot start its thread: {0}")]
+    Thread(String),
+}
+
+/// The running live view; dropping it (after the loop ends) stops the server.
+pub struct FoxgloveView {
+    addr: SocketAddr,
+    thread: Option<JoinHandle<()>>,
+    server: Option<foxglove::WebSocketServerHandle>,
+    sent: Arc<AtomicU64>,
+    stop: Arc<AtomicBool>,
+    /// The SDK context the channels and the server live in (the server holds it weakly).
+    _ctx: Arc<Context>,
+}
+
+/// Splits `HOST:PORT` (port 0: any free port).
+fn host_port(addr: &str) -> Result<(String, u16), FoxgloveError> {
+    let bad = || FoxgloveError::Address {
+        addr: addr.to_string(),
+    };
+    let parsed: SocketAddr = addr.parse().map_err(|_| bad())?;
+    Ok((parsed.ip().to_string(), parsed.port()))
+}
+
+impl FoxgloveView {
+    /// Serves at `addr` the records arriving on `rx`; `config` and `start_ns` are the log's
+    /// (`/torso/config` and the wall-clock time of step time 0).
+    pub fn start(
+        addr: &str,
+        rx: Receiver<Record>,
+        config: &ConfigMsg,
+        start_ns: u64,
+    ) -> Result<FoxgloveView, FoxgloveError> {
+        let (host, port) = host_port(addr)?;
+        let ctx = Context::new();
+        let mut by_topic: BTreeMap<&'static str, Arc<RawChannel>> = BTreeMap::new();
+        for c in channels() {
+            let ch = ctx
+                .channel_builder(c.topic)
+                .message_encoding(c.message_encoding)
+                .schema(Schema::new(
+                    c.schema_name.clone(),
+                    c.schema_encoding,
+                    c.schema.into_bytes(),
+                ))
+                .build_raw()
+                .map_err(|e| FoxgloveError::Channel {
+                    topic: c.topic,
+                    message: e.to_string(),
+                })?;
+            by_topic.insert(c.topic, ch);
+        }
+        let server = WebSocketServer::new()
+            .name(format!("torso {}", env!("CARGO_PKG_VERSION")))
+            .context(&ctx)
+            .bind(host, port)
+            .start_blocking()
+            .map_err(|e| FoxgloveError::Start {
+                addr: addr.to_string(),
+                message: e.to_string(),
+            })?;
+        let bound = match addr.parse::<SocketAddr>() {
+            Ok(mut a) => {
+                a.set_port(server.port());
+                a
+            }
+            Err(_) => {
+                return Err(FoxgloveError::Address {
+                    addr: addr.to_string(),
+                });
+            }
+        };
+        let sent = Arc::new(AtomicU64::new(0));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (counter, stopped) = (sent.clone(), stop.clone());
+        let config = config.clone();
+        let thread = std::thread::Builder::new()
+            .name("torso-foxglove".into())
+            .spawn(move || forward(rx, &by_topic, &config, start_ns, &counter, &stopped))
+            .map_err(|e| FoxgloveError::Thread(e.to_string()))?;
+        Ok(FoxgloveView {
+            addr: bound,
+            thread: Some(thread),
+            server: Some(server),
+            sent,
+            stop,
+            _ctx: ctx,
+        })
+    }
+
+    /// Where it serves (the actual port when 0 was asked for).
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// Messages handed to the server so far.
+    pub fn sent(&self) -> u64 {
+        self.sent.load(Ordering::Relaxed)
+    }
+}
+
+/// The view's thread: encodes each record as the log does and hands it to its channel. The
+/// config is sent again every few seconds for clients that connect late (the live protocol
+/// keeps no history).
+fn forward(
+    rx: Receiver<Record>,
+    channels: &BTreeMap<&'static str, Arc<RawChannel>>,
+    config: &ConfigMsg,
+    start_ns: u64,
+    sent: &AtomicU64,
+    stop: &AtomicBool,
+) {
+    let mut enc = Encoder::new(start_ns);
+    let mut out = Vec::new();
+    let mut config_at: Option<u64> = None;
+    let mut course: Option<Record> = None;
+    while !stop.load(Ordering::Relaxed) {
+        let r = match rx.recv_timeout(Duration::from_millis(100)) {
+            Ok(r) => r,
+            Err(RecvTimeoutError::Timeout) => continue,
+            Err(RecvTimeoutError::Disconnected) => break,
+        };
+        if matches!(r, Record::Course(_)) {
+            course = Some(r.clone());
+        }
+        let now = enc.last_ns();
+        if config_at.is_none_or(|at| now.saturating_sub(at) >= 2_000_000_000) {
+            config_at = Some(now);
+            let _ = enc.config(config, &mut out);
+            if let Some(c) = &course {
+                let _ = enc.record(c, &mut out);
+            }
+        }
+        if enc.record(&r, &mut out).is_err() {
+            out.clear();
+            continue;
+        }
+        for m in out.drain(..) {
+            if let Some(ch) = channels.get(m.topic) {
+                ch.log_with_meta(
+                    &m.data,
+                    PartialMetadata {
+                        log_time: Some(m.log_ns),
+                    },
+                );
+                sent.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+}
+
+impl Drop for FoxgloveView {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        if let Some(s) = self.server.take() {
+            s.stop().wait_blocking();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bad_address_is_named() {
+        for a in ["localhost", "127.0.0.1", "127.0.0.1:x", ":8765"] {
+            let e = host_port(a).unwrap_err().to_string();
+            assert!(e.contains(a) && e.contains("HOST:PORT"), "{e}");
+        }
+        assert_eq!(
+            host_port("127.0.0.1:0").unwrap(),
+            ("127.0.0.1".to_string(), 0)
+        );
+    }
+}
