@@ -402,7 +402,9 @@ impl Drop for Staged {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML, HARDWARE_CONFIG_TOML};
+    use crate::templates::{
+        DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML, HARDWARE_CONFIG_TOML, LIVE_CONFIG_TOML,
+    };
 
     fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
         let p = dir.join(name);
@@ -416,6 +418,21 @@ mod tests {
         assert_eq!(parsed, DeviceConfig::default());
         let profile: ProfileFile = toml::from_str(EXAMPLE_PROFILE_TOML).unwrap();
         assert_eq!(profile, ProfileFile::neutral(5));
+    }
+
+    #[test]
+    fn the_live_template_parses_to_the_live_defaults_and_survives_a_log() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = format!("{DEFAULT_CONFIG_TOML}{LIVE_CONFIG_TOML}");
+        let p = write(dir.path(), "t.toml", &text);
+        let c = load_config(Some(&p)).unwrap();
+        assert_eq!(c.ros2, Some(crate::live::config::Ros2Section::default()));
+        assert_eq!(
+            c.display,
+            Some(crate::live::config::DisplaySection::default())
+        );
+        let again = config_from_text(&p, &config_toml(&c)).unwrap();
+        assert_eq!((again.ros2, again.display), (c.ros2, c.display));
     }
 
     #[test]

@@ -178,3 +178,22 @@ delta_postures = [-0.8, -0.4, 0.0, 0.4, 0.8] # mean COP of SC, TR, BF, TL, SCC (
 beta = [-0.6, -0.2, 0.2, 0.6]                # classification points (increasing)
 k_fm = [0.6, 0.8, 1.0, 0.8, 0.6]             # theta_FM_j / theta_FM_d per posture
 "#;
+
+/// The `[ros2]` and `[display]` sections with their defaults, for `torso config default --live`
+/// (appended to [`DEFAULT_CONFIG_TOML`]). `torso run --ros2` and `--display` read them; both
+/// work without them.
+pub const LIVE_CONFIG_TOML: &str = r#"
+[ros2]
+# The ROS 2 node of `torso run --ros2` (pure Rust DDS, no ROS install needed).
+# domain_id = 0                 # 0-232; without it ROS_DOMAIN_ID from the environment, else 0
+interfaces = ["127.0.0.1"]      # addresses DDS may use: loopback unless you name others
+node_name = "torso"
+namespace = "/"
+# estop_heartbeat_s = 0.5       # remote e-stop heartbeat: no /torso/estop message for this long
+                                # is a controlled stop (SAF-4), and no arming before the first
+
+[display]
+# The rider's display of `torso run --display ADDR`.
+# token = "change-me-please"    # with a token, a request carrying it may stop or calibrate
+rate_hz = 25.0                  # page updates per second, 20 to 60
+"#;

@@ -7,7 +7,9 @@ use clap::Subcommand;
 use std::path::PathBuf;
 use torso_core::deg_from_rad as deg;
 use torso_runtime::hardware::DriveMode;
-use torso_runtime::templates::{DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML, HARDWARE_CONFIG_TOML};
+use torso_runtime::templates::{
+    DEFAULT_CONFIG_TOML, EXAMPLE_PROFILE_TOML, HARDWARE_CONFIG_TOML, LIVE_CONFIG_TOML,
+};
 
 /// `torso config` subcommands.
 #[derive(Subcommand)]
@@ -20,6 +22,9 @@ pub enum ConfigCmd {
         /// Include the `[hardware]` section (the wiring `torso run --source hardware` needs).
         #[arg(long, conflicts_with = "profile")]
         hardware: bool,
+        /// Include the `[ros2]` and `[display]` sections (`torso run --ros2`, `--display`).
+        #[arg(long, conflicts_with = "profile")]
+        live: bool,
     },
     /// Validate a torso.toml (and optionally a rider profile) and explain the values in force.
     Check {
@@ -37,10 +42,14 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
         ConfigCmd::Default {
             profile: false,
             hardware,
+            live,
         } => {
             print!("{DEFAULT_CONFIG_TOML}");
             if hardware {
                 print!("{HARDWARE_CONFIG_TOML}");
+            }
+            if live {
+                print!("{LIVE_CONFIG_TOML}");
             }
         }
         ConfigCmd::Default { profile: true, .. } => print!("{EXAMPLE_PROFILE_TOML}"),
@@ -243,6 +252,28 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
                     );
                 }
             }
+            let r = cfg.ros2.clone().unwrap_or_default();
+            println!(
+                "  ros2 (--ros2): node {}/{} on domain {} over {}; e-stop heartbeat {}",
+                r.namespace.trim_end_matches('/'),
+                r.node_name,
+                r.domain_id
+                    .map_or("ROS_DOMAIN_ID or 0".into(), |d| d.to_string()),
+                r.interfaces.join(", "),
+                r.estop_heartbeat_s.map_or("off".into(), |h| format!(
+                    "{h} s (silence = controlled stop, SAF-4)"
+                ))
+            );
+            let d = cfg.display.clone().unwrap_or_default();
+            println!(
+                "  display (--display): {} Hz, {}",
+                d.rate_hz,
+                if d.token.is_some() {
+                    "a token is set: requests with it may stop the device or start a calibration"
+                } else {
+                    "read-only (no token)"
+                }
+            );
             if let Some(p) = profile {
                 let pr = mapping.profile();
                 println!("{}: valid for this device", p.display());
