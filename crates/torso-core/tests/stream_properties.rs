@@ -3,12 +3,14 @@
 //! deceleration never exceeds `max_decel` except in the emergency stops of SAF-3/SAF-7, bad
 //! steps never increase motion, and nothing moves before the supervisor has armed. The same
 //! holds with every option beyond the paper turned on (stop assist, One Euro, drive profiles,
-//! offset tracking, backward turning).
+//! offset tracking, backward turning). Remote inputs mixed into the stream (a remote e-stop
+//! link's heartbeat going silent and coming back, calibration requests from the display): a
+//! silent link never lets motion grow, and a request starts a calibration only at rest.
 
 use proptest::prelude::*;
 use torso_core::bend::Quat;
 use torso_core::config::{Device, DeviceConfig, DriveProfileSection};
-use torso_core::controller::{Controller, Inputs};
+use torso_core::controller::{CalibrationKind, Controller, Inputs, RemoteLink};
 use torso_core::profile::ProfileFile;
 use torso_core::rad_from_deg;
 use torso_core::smoothing::SmoothingMode;
@@ -22,6 +24,10 @@ struct Segment {
     button: bool,
     estop: bool,
     reset: bool,
+    /// The remote e-stop link is silent during this segment (when the stream uses one).
+    silent: bool,
+    /// The display asks for a calibration at the segment's first step.
+    calibrate: Option<CalibrationKind>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -59,15 +65,23 @@ fn segment() -> impl Strategy<Value = Segment> {
         prop::bool::weighted(0.05),
         prop::bool::weighted(0.05),
         prop::bool::weighted(0.1),
+        prop::bool::weighted(0.1),
+        prop_oneof![
+            18 => Just(None),
+            1 => Just(Some(CalibrationKind::Neutral)),
+            1 => Just(Some(CalibrationKind::Direction)),
+        ],
     )
         .prop_map(
-            |(steps, theta_deg, pattern, button, estop, reset)| Segment {
+            |(steps, theta_deg, pattern, button, estop, reset, silent, calibrate)| Segment {
                 steps,
                 theta_deg,
                 pattern,
                 button,
                 estop,
                 reset,
+                silent,
+                calibrate,
             },
         )
 }
@@ -85,10 +99,11 @@ fn glitch() -> impl Strategy<Value = Glitch> {
     ]
 }
 
-fn stream() -> impl Strategy<Value = (Vec<Segment>, Vec<Glitch>)> {
+fn stream() -> impl Strategy<Value = (Vec<Segment>, Vec<Glitch>, bool)> {
     (
         prop::collection::vec(segment(), 3..12),
         prop::collection::vec(glitch(), 1500),
+        prop::bool::ANY,
     )
 }
 
@@ -120,13 +135,13 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
     #[test]
-    fn commands_stay_safe_on_any_stream((segments, glitches) in stream()) {
-        check_stream(DeviceConfig::default().validate().unwrap(), &segments, &glitches)?;
+    fn commands_stay_safe_on_any_stream((segments, glitches, remote) in stream()) {
+        check_stream(DeviceConfig::default().validate().unwrap(), &segments, &glitches, remote)?;
     }
 
     #[test]
-    fn commands_stay_safe_on_any_stream_with_every_option((segments, glitches) in stream()) {
-        check_stream(every_option(), &segments, &glitches)?;
+    fn commands_stay_safe_on_any_stream_with_every_option((segments, glitches, remote) in stream()) {
+        check_stream(every_option(), &segments, &glitches, remote)?;
     }
 }
 
@@ -134,6 +149,7 @@ fn check_stream(
     device: Device,
     segments: &[Segment],
     glitches: &[Glitch],
+    remote: bool,
 ) -> Result<(), TestCaseError> {
     {
         let lim = device.safety;
@@ -153,6 +169,8 @@ fn check_stream(
                 button: false,
                 estop: false,
                 reset: false,
+                silent: false,
+                calibrate: None,
             },
             Segment {
                 steps: 100,
@@ -161,12 +179,15 @@ fn check_stream(
                 button: false,
                 estop: false,
                 reset: false,
+                silent: false,
+                calibrate: None,
             },
         ];
         let mut driven = 0usize;
+        let mut prev = State::Disarmed;
         for (i, seg) in start.iter().chain(segments).enumerate() {
             let clean = i < start.len();
-            for _ in 0..seg.steps {
+            for n in 0..seg.steps {
                 let g = if clean {
                     Glitch::None
                 } else {
@@ -198,7 +219,12 @@ fn check_stream(
                     button: seg.button,
                     estop: seg.estop,
                     reset: seg.reset,
-                    ..Default::default()
+                    remote_link: match (remote, seg.silent) {
+                        (false, _) => RemoteLink::Unused,
+                        (true, false) => RemoteLink::Alive,
+                        (true, true) => RemoteLink::Silent,
+                    },
+                    calibrate: seg.calibrate.filter(|_| n == 0),
                 };
                 let o = c.step(&inputs, t);
                 prop_assert!(o.v.is_finite() && o.w.is_finite());
@@ -210,6 +236,21 @@ fn check_stream(
                 let (dv, dw) = (o.v.abs() - pv.abs(), o.w.abs() - pw.abs());
                 if !good_dt {
                     prop_assert!(dv <= 1e-12 && dw <= 1e-12, "bad dt increased motion");
+                }
+                if inputs.remote_link == RemoteLink::Silent {
+                    prop_assert!(
+                        dv <= 1e-12 && dw <= 1e-12,
+                        "motion grew with the link silent"
+                    );
+                }
+                if inputs.calibrate.is_some() && !matches!(prev, State::Disarmed | State::Armed) {
+                    prop_assert!(
+                        o.event.is_none(),
+                        "a request started a calibration in {prev:?}"
+                    );
+                }
+                if inputs.estop {
+                    prop_assert_eq!((o.v, o.w), (0.0, 0.0));
                 }
                 prop_assert!(
                     dv <= lim.max_accel_mps2 * step_dt + 1e-9,
@@ -244,6 +285,7 @@ fn check_stream(
                     prop_assert_eq!((o.v, o.w), (0.0, 0.0));
                 }
                 driven += usize::from(o.state == State::Driving);
+                prev = o.state;
                 pv = o.v;
                 pw = o.w;
             }
