@@ -1,10 +1,13 @@
 //! The live bus: each subscriber (a ROS 2 node, a Foxglove server, the display) gets its own
 //! bounded queue of the loop's records. The loop only ever `try_send`s: a subscriber that falls
-//! behind loses records (counted), the loop never waits.
+//! behind loses records (counted), the loop never waits. Subscribers collect their records by
+//! polling ([`drain_every`]) rather than blocking on the queue, so that a send never has a
+//! sleeping thread to wake (a system call on the loop's path).
 
 use crate::log::Record;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
+use std::time::Duration;
 
 struct Subscriber {
     name: &'static str,
@@ -61,6 +64,26 @@ impl Bus {
     }
 }
 
+/// A subscriber's loop: every `period`, hands each queued record to `f`, until `stop` is set or
+/// the bus is gone (the loop has ended and every record has been handed over).
+pub fn drain_every(
+    rx: &Receiver<Record>,
+    period: Duration,
+    stop: &AtomicBool,
+    mut f: impl FnMut(Record),
+) {
+    while !stop.load(Ordering::Relaxed) {
+        loop {
+            match rx.try_recv() {
+                Ok(r) => f(r),
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => return,
+            }
+        }
+        std::thread::sleep(period);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -84,6 +107,28 @@ mod tests {
         assert_eq!(fast.try_iter().count(), 10);
         assert_eq!(slow.try_iter().count(), 2);
         assert_eq!(bus.dropped(), vec![("fast", 0), ("slow", 8)]);
+    }
+
+    #[test]
+    fn drain_every_hands_over_everything_then_ends_with_the_bus() {
+        let mut bus = Bus::new();
+        let rx = bus.subscribe("view", 100);
+        for k in 0..5 {
+            bus.publish(&event(k));
+        }
+        drop(bus);
+        let mut got = Vec::new();
+        drain_every(
+            &rx,
+            Duration::from_millis(1),
+            &AtomicBool::new(false),
+            |r| {
+                if let Record::Event { t, .. } = r {
+                    got.push(t);
+                }
+            },
+        );
+        assert_eq!(got, vec![0.0, 1.0, 2.0, 3.0, 4.0]);
     }
 
     #[test]

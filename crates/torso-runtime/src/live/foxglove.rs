@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::mpsc::Receiver;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -158,12 +158,7 @@ fn forward(
     let mut out = Vec::new();
     let mut config_at: Option<u64> = None;
     let mut course: Option<Record> = None;
-    while !stop.load(Ordering::Relaxed) {
-        let r = match rx.recv_timeout(Duration::from_millis(100)) {
-            Ok(r) => r,
-            Err(RecvTimeoutError::Timeout) => continue,
-            Err(RecvTimeoutError::Disconnected) => break,
-        };
+    crate::live::bus::drain_every(&rx, Duration::from_millis(10), stop, |r| {
         if matches!(r, Record::Course(_)) {
             course = Some(r.clone());
         }
@@ -177,7 +172,7 @@ fn forward(
         }
         if enc.record(&r, &mut out).is_err() {
             out.clear();
-            continue;
+            return;
         }
         for m in out.drain(..) {
             if let Some(ch) = channels.get(m.topic) {
@@ -190,7 +185,7 @@ fn forward(
                 sent.fetch_add(1, Ordering::Relaxed);
             }
         }
-    }
+    });
 }
 
 impl Drop for FoxgloveView {
