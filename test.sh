@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every check CI runs, in order: formatting, lints, all tests, the no_std core build.
 # Works on a fresh machine with only the Rust toolchain and Python 3: it installs the Python
-# test peers (the standard MCAP readers) into .venv itself.
+# test peers (the standard MCAP readers, the Cyclone DDS peer) into .venv itself.
 set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
@@ -14,7 +14,7 @@ step "cargo clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
 step "Python test peers in .venv (scripts/requirements-test.txt)"
-if ! .venv/bin/python -c 'import mcap, mcap_ros2, websockets' 2>/dev/null; then
+if ! .venv/bin/python -c 'import mcap, mcap_ros2, websockets, cyclonedds' 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
 fi

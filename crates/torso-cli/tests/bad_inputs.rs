@@ -394,6 +394,22 @@ fn table() -> Vec<Case> {
             &[],
             "--fault adc-stall: expected KIND@SECONDS",
         ),
+        // torso run --ros2: the [ros2] section, and a node that cannot start
+        case(
+            &["run", "--ros2", "--config", "t.toml", "--duration", "1"],
+            &[("t.toml", "[ros2]\nestop_heartbeat_s = 0\n")],
+            "t.toml: `ros2.estop_heartbeat_s`: expected 0.05 to 60 seconds (or leave it out: no heartbeat), found 0",
+        ),
+        case(
+            &["run", "--ros2", "--config", "t.toml", "--duration", "1"],
+            &[("t.toml", "[ros2]\nnamespace = \"robots\"\n")],
+            "t.toml: `ros2.namespace`: expected \"/\" or \"/name\"",
+        ),
+        case(
+            &["run", "--ros2", "--config", "t.toml", "--duration", "1"],
+            &[("t.toml", "[ros2]\ninterfaces = [\"192.0.2.1\"]\n")],
+            "--ros2: the node could not start: [ros2] interfaces: 192.0.2.1 is not an address of this machine",
+        ),
         case(
             &["config", "check", "t.toml"],
             &[("t.toml", "[hardware]\nadc_channels = [0, 1, 2, 3, 9]\n")],

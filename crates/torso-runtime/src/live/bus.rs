@@ -64,21 +64,24 @@ impl Bus {
     }
 }
 
-/// A subscriber's loop: every `period`, hands each queued record to `f`, until `stop` is set or
-/// the bus is gone (the loop has ended and every record has been handed over).
+/// A subscriber's loop: every `period`, hands each queued record to `f`, until the bus is gone
+/// (the loop has ended) or `stop` is set; either way what was queued by then is handed over.
 pub fn drain_every(
     rx: &Receiver<Record>,
     period: Duration,
     stop: &AtomicBool,
     mut f: impl FnMut(Record),
 ) {
-    while !stop.load(Ordering::Relaxed) {
+    loop {
         loop {
             match rx.try_recv() {
                 Ok(r) => f(r),
                 Err(TryRecvError::Empty) => break,
                 Err(TryRecvError::Disconnected) => return,
             }
+        }
+        if stop.load(Ordering::Relaxed) {
+            return;
         }
         std::thread::sleep(period);
     }

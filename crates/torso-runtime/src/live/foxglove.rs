@@ -137,6 +137,14 @@ impl FoxgloveView {
         self.addr
     }
 
+    /// Waits until every record of a bus that is gone has been served (the server stays up
+    /// until the view is dropped).
+    pub fn finish(&mut self) {
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+
     /// Messages handed to the server so far.
     pub fn sent(&self) -> u64 {
         self.sent.load(Ordering::Relaxed)

@@ -8,6 +8,8 @@ pub mod config;
 #[cfg(feature = "foxglove")]
 pub mod foxglove;
 pub mod remote;
+#[cfg(any(feature = "ros2", feature = "ros2-humble"))]
+pub mod ros2;
 
 pub use bus::Bus;
 pub use remote::{Remote, RemoteInputs, StopBy};

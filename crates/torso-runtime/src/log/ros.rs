@@ -1,4 +1,4 @@
-//! The ROS 2 message types the log (and later the ROS 2 node) carries, as CDR-serialisable
+//! The ROS 2 message types the log and the ROS 2 node carry, as CDR-serialisable
 //! structs, with their `ros2msg` schema text in the concatenated form rosbag2 writes.
 
 use byteorder::LittleEndian;
@@ -123,6 +123,67 @@ impl Imu {
     }
 }
 
+/// `std_msgs/msg/String`: `/torso/state` on ROS 2 carries the log's JSON in it.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    /// The text.
+    pub data: String,
+}
+
+/// `std_msgs/msg/Bool`: `/torso/estop`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct BoolMsg {
+    /// The value.
+    pub data: bool,
+}
+
+/// `std_msgs/msg/MultiArrayDimension`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MultiArrayDimension {
+    /// The dimension's name.
+    pub label: String,
+    /// Its length.
+    pub size: u32,
+    /// Its stride (elements).
+    pub stride: u32,
+}
+
+/// `std_msgs/msg/MultiArrayLayout`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MultiArrayLayout {
+    /// The dimensions, outermost first.
+    pub dim: Vec<MultiArrayDimension>,
+    /// Elements before the data starts.
+    pub data_offset: u32,
+}
+
+/// `std_msgs/msg/Float32MultiArray`: `/torso/fsr` on ROS 2, the FSR divider volts.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Float32MultiArray {
+    /// The layout (one dimension, `fsr`).
+    pub layout: MultiArrayLayout,
+    /// The values.
+    pub data: Vec<f32>,
+}
+
+impl Float32MultiArray {
+    /// One FSR scan (volts, one per channel) as a one-dimensional array labelled `fsr`.
+    pub fn fsr(volts: &[f64]) -> Float32MultiArray {
+        let n = u32::try_from(volts.len()).unwrap_or(u32::MAX);
+        Float32MultiArray {
+            layout: MultiArrayLayout {
+                dim: vec![MultiArrayDimension {
+                    label: "fsr".into(),
+                    size: n,
+                    stride: n,
+                }],
+                data_offset: 0,
+            },
+            data: volts.iter().map(|&v| v as f32).collect(),
+        }
+    }
+}
+
 /// Serialises a ROS message as a CDR little-endian payload, header included.
 pub fn to_cdr<T: Serialize>(msg: &T) -> Result<Vec<u8>, cdr_encoding::Error> {
     let body = cdr_encoding::to_vec::<T, LittleEndian>(msg)?;
@@ -196,5 +257,26 @@ mod tests {
         );
         let back: Imu = from_cdr(&bytes).unwrap();
         assert_eq!(back, m);
+    }
+
+    #[test]
+    fn std_msgs_payloads_are_the_plain_cdr_layouts() {
+        let b = to_cdr(&BoolMsg { data: true }).unwrap();
+        assert_eq!(b, vec![0, 1, 0, 0, 1]);
+        let s = to_cdr(&StringMsg { data: "{}".into() }).unwrap();
+        assert_eq!(&s[4..], &[3, 0, 0, 0, b'{', b'}', 0]);
+        let f = to_cdr(&Float32MultiArray::fsr(&[0.5, 1.0])).unwrap();
+        // dim: count 1, label "fsr" (len 4 + 4 bytes), size 2, stride 2; data_offset 0;
+        // data: count 2, two f32.
+        let mut want = vec![0, 1, 0, 0, 1, 0, 0, 0, 4, 0, 0, 0];
+        want.extend_from_slice(b"fsr\0");
+        for w in [2u32, 2, 0, 2] {
+            want.extend_from_slice(&w.to_le_bytes());
+        }
+        want.extend_from_slice(&0.5f32.to_le_bytes());
+        want.extend_from_slice(&1.0f32.to_le_bytes());
+        assert_eq!(f, want);
+        let back: Float32MultiArray = from_cdr(&f).unwrap();
+        assert_eq!(back.data, vec![0.5, 1.0]);
     }
 }

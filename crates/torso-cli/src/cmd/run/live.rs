@@ -35,6 +35,8 @@ pub struct Views {
 
 /// A running live view.
 pub trait View {
+    /// Stops it (the loop has ended and its bus is gone), waiting for its threads.
+    fn stop(&mut self) {}
     /// What it did, for the end-of-run report.
     fn report(&self) -> Vec<String> {
         Vec::new()
@@ -42,10 +44,61 @@ pub trait View {
 }
 
 impl Views {
+    /// Stops every view (call after the loop's bus is dropped, so they have seen every step).
+    pub fn stop(&mut self) {
+        for h in &mut self.handles {
+            h.stop();
+        }
+    }
+
     /// The end-of-run lines of every view.
     pub fn report(&self) -> Vec<String> {
         self.handles.iter().flat_map(|h| h.report()).collect()
     }
+}
+
+#[cfg(any(feature = "ros2", feature = "ros2-humble"))]
+impl View for torso_runtime::live::ros2::Ros2Node {
+    fn stop(&mut self) {
+        torso_runtime::live::ros2::Ros2Node::stop(self);
+    }
+
+    fn report(&self) -> Vec<String> {
+        vec![torso_runtime::live::ros2::Ros2Node::report(self).to_string()]
+    }
+}
+
+/// Starts the ROS 2 node on `bus`, feeding `remote`.
+#[cfg(any(feature = "ros2", feature = "ros2-humble"))]
+fn start_ros2(
+    cfg: &LoadedConfig,
+    bus: &mut Bus,
+    remote: &Arc<Remote>,
+    start_unix_ns: u64,
+) -> Result<Box<dyn View>> {
+    use torso_runtime::live::ros2::{QUEUE_RECORDS, Ros2Node};
+    let section = cfg.ros2.clone().unwrap_or_default();
+    let env = std::env::var("ROS_DOMAIN_ID").ok();
+    let rx = bus.subscribe("ros2", QUEUE_RECORDS);
+    let node = Ros2Node::start(
+        &section,
+        env.as_deref(),
+        rx,
+        Arc::clone(remote),
+        start_unix_ns,
+    )
+    .map_err(|e| anyhow::anyhow!("--ros2: the node could not start: {e}"))?;
+    Ok(Box::new(node))
+}
+
+#[cfg(not(any(feature = "ros2", feature = "ros2-humble")))]
+fn start_ros2(
+    _cfg: &LoadedConfig,
+    _bus: &mut Bus,
+    _remote: &Arc<Remote>,
+    _start_unix_ns: u64,
+) -> Result<Box<dyn View>> {
+    bail!("--ros2: this torso was built without ROS 2 (cargo feature `ros2`)")
 }
 
 /// What the loop needs from the live side.
@@ -63,6 +116,10 @@ const VIEW_QUEUE: usize = 1000;
 
 #[cfg(feature = "foxglove")]
 impl View for torso_runtime::live::foxglove::FoxgloveView {
+    fn stop(&mut self) {
+        self.finish();
+    }
+
     fn report(&self) -> Vec<String> {
         vec![format!(
             "foxglove: served ws://{} ({} messages)",
@@ -88,9 +145,14 @@ fn foxglove(_: &str, _: &mut Bus, _: &ConfigMsg, _: u64) -> Result<Box<dyn View>
     bail!("--foxglove: this torso was built without the `foxglove` feature")
 }
 
-/// Starts the views `a` asks for. `config` is what the log's `/torso/config` holds and
-/// `start_ns` the wall-clock time of step time 0.
-pub fn start(a: &LiveArgs, cfg: &LoadedConfig, config: &ConfigMsg, start_ns: u64) -> Result<Live> {
+/// Starts the views `a` asks for. `config` is what the log's `/torso/config` holds;
+/// `start_unix_ns` is the wall-clock time of step time 0.
+pub fn start(
+    a: &LiveArgs,
+    cfg: &LoadedConfig,
+    config: &ConfigMsg,
+    start_unix_ns: u64,
+) -> Result<Live> {
     let mut bus = Bus::new();
     let remote = Remote::new();
     let heartbeat = if a.ros2 {
@@ -100,12 +162,14 @@ pub fn start(a: &LiveArgs, cfg: &LoadedConfig, config: &ConfigMsg, start_ns: u64
     };
     let mut views = Views::default();
     if a.ros2 {
-        bail!("--ros2: not built yet");
+        views
+            .handles
+            .push(start_ros2(cfg, &mut bus, &remote, start_unix_ns)?);
     }
     if let Some(addr) = &a.foxglove {
         views
             .handles
-            .push(foxglove(addr, &mut bus, config, start_ns)?);
+            .push(foxglove(addr, &mut bus, config, start_unix_ns)?);
     }
     if a.display.is_some() {
         bail!("--display: not built yet");

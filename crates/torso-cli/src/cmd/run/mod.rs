@@ -347,6 +347,10 @@ pub fn run(a: RunArgs) -> Result<()> {
     );
     printer_done.store(true, Ordering::Relaxed);
     let _ = printer.join();
+    // The loop is over: with its bus gone the views take what is left in their queues and stop.
+    let bus_dropped = live.bus.dropped();
+    drop(live.bus);
+    live.views.stop();
     let messages = match logger {
         Some(l) => {
             let dropped = l.dropped();
@@ -396,6 +400,9 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     for line in live.views.report() {
         println!("{line}");
+    }
+    for (name, n) in bus_dropped.into_iter().filter(|&(_, n)| n > 0) {
+        println!("{name}: {n} records dropped (it fell behind the loop)");
     }
     if let Some((path, n)) = messages {
         println!(
