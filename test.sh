@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every check CI runs, in order: formatting, lints, all tests, the no_std core build.
-# Works on a fresh machine with only the Rust toolchain and Python 3: it installs the Python
-# test peers (the standard MCAP readers) into .venv itself.
+# Works on a fresh machine with only the Rust toolchain, Python 3 and Node 20 (npm), as root:
+# it installs the Python test peers (the standard MCAP readers) into .venv, and the display's
+# browser test peers (Debian's chromium, playwright-core in tests/browser) itself.
 set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
@@ -19,6 +20,9 @@ if ! .venv/bin/python -c 'import mcap, mcap_ros2' 2>/dev/null; then
   .venv/bin/pip install --quiet --disable-pip-version-check -r scripts/requirements-test.txt
 fi
 export TORSO_PYTHON="$PWD/.venv/bin/python"
+
+step "browser test peers: Debian chromium, tests/browser (scripts/browser-test-deps.sh)"
+scripts/browser-test-deps.sh
 
 step "cargo test (workspace)"
 cargo test --workspace --locked

@@ -390,6 +390,32 @@ fn table() -> Vec<Case> {
             "--source hardware: cannot open SPI device /dev/no-such-spidev",
         ),
         case(
+            &["run", "--display", "localhost:8080"],
+            &[],
+            "--display localhost:8080: expected an IP address and port, e.g. 127.0.0.1:8080",
+        ),
+        case(
+            &["run", "--display", "8080"],
+            &[],
+            "--display 8080: expected an IP address and port, e.g. 127.0.0.1:8080 (only this machine: 127.0.0.1:8080)",
+        ),
+        case(
+            // A documentation address (TEST-NET-1): never this machine's. Binding sends nothing.
+            &["run", "--display", "192.0.2.1:8080"],
+            &[],
+            "--display 192.0.2.1:8080: cannot listen on 192.0.2.1:8080",
+        ),
+        case(
+            &["run", "--config", "t.toml", "--display", "127.0.0.1:0"],
+            &[("t.toml", "[display]\ntoken = \"short\"\n")],
+            "t.toml: display.token = a token of 5 characters: expected at least 8 printable ASCII characters without spaces",
+        ),
+        case(
+            &["run", "--config", "t.toml", "--display", "127.0.0.1:0"],
+            &[("t.toml", "[display]\nrate_hz = 5\n")],
+            "t.toml: display.rate_hz = 5: expected 20 to 60 (Hz)",
+        ),
+        case(
             &["run", "--source", "emulated", "--fault", "adc-stall"],
             &[],
             "--fault adc-stall: expected KIND@SECONDS",

@@ -5,6 +5,7 @@
 
 pub mod bus;
 pub mod config;
+pub mod display;
 pub mod remote;
 
 pub use bus::Bus;

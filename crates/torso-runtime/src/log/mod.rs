@@ -8,5 +8,5 @@ pub mod reader;
 pub mod ros;
 pub mod writer;
 
-pub use reader::{LoggedRun, LoggedStep, ReadError, is_mcap, read_log};
+pub use reader::{LoggedRun, LoggedStep, ReadError, is_mcap, read_log, read_topic};
 pub use writer::{LogError, Logger, Record};

@@ -85,6 +85,31 @@ pub fn read_log(path: &Path) -> Result<LoggedRun, ReadError> {
     parse(path, &bytes)
 }
 
+/// The payloads of every message on `topic`, in log order (for a log cut off by a crash, up to
+/// where it ends).
+pub fn read_topic(path: &Path, topic: &str) -> Result<Vec<Vec<u8>>, ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| ReadError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    if bytes.len() < 8 || &bytes[..8] != mcap::MAGIC {
+        return Err(ReadError::Corrupt {
+            path: path.to_path_buf(),
+            message: "it does not start with the MCAP magic bytes".into(),
+        });
+    }
+    let mut out = Vec::new();
+    let mut on = |t: &str, _seq: u32, data: &[u8]| -> Result<(), ReadError> {
+        if t == topic {
+            out.push(data.to_vec());
+        }
+        Ok(())
+    };
+    // A damaged end only shortens the list.
+    let _ = walk(&bytes, &mut on)?;
+    Ok(out)
+}
+
 fn parse(path: &Path, bytes: &[u8]) -> Result<LoggedRun, ReadError> {
     let corrupt = |message: String| ReadError::Corrupt {
         path: path.to_path_buf(),

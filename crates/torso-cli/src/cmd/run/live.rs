@@ -4,8 +4,11 @@
 
 use anyhow::{Result, bail};
 use clap::Args;
+use std::net::SocketAddr;
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use torso_runtime::LoadedConfig;
+use torso_runtime::live::display::{Display, DisplayOptions, QUEUE_RECORDS};
 use torso_runtime::live::{Bus, Remote, RemoteInputs};
 use torso_runtime::log::json::ConfigMsg;
 
@@ -59,27 +62,84 @@ pub struct Live {
 }
 
 /// Starts the views `a` asks for. `config` is what the log's `/torso/config` holds.
-pub fn start(a: &LiveArgs, cfg: &LoadedConfig, _config: &ConfigMsg) -> Result<Live> {
-    let bus = Bus::new();
+pub fn start(a: &LiveArgs, cfg: &LoadedConfig, config: &ConfigMsg) -> Result<Live> {
+    let mut bus = Bus::new();
     let remote = Remote::new();
     let heartbeat = if a.ros2 {
         cfg.ros2.as_ref().and_then(|r| r.estop_heartbeat_s)
     } else {
         None
     };
-    let views = Views::default();
+    let mut views = Views::default();
     if a.ros2 {
         bail!("--ros2: not built yet");
     }
     if a.foxglove.is_some() {
         bail!("--foxglove: not built yet");
     }
-    if a.display.is_some() {
-        bail!("--display: not built yet");
+    if let Some(at) = &a.display {
+        let addr = display_addr(at)?;
+        let section = cfg.display.clone().unwrap_or_default();
+        let d = Display::start(
+            DisplayOptions {
+                addr,
+                token: section.token.clone(),
+                rate_hz: section.rate_hz,
+            },
+            cfg.device.clone(),
+            config,
+            bus.subscribe("display", QUEUE_RECORDS),
+            Arc::clone(&remote),
+        )
+        .map_err(|e| anyhow::anyhow!("--display {at}: {e}"))?;
+        let control = if section.token.is_some() {
+            "stop and calibration with the token"
+        } else {
+            "read-only: no [display] token"
+        };
+        eprintln!("display: {} ({control})", d.url());
+        if d.addr().ip().is_unspecified() {
+            eprintln!(
+                "display: listening on every network interface: open http://THIS-MACHINE'S-ADDRESS:{}/ on the same network",
+                d.addr().port()
+            );
+        }
+        views.handles.push(Box::new(DisplayView(d)));
     }
     Ok(Live {
         bus,
         remote: RemoteInputs::new(Arc::clone(&remote), heartbeat),
         views,
     })
+}
+
+/// `--display ADDR`: an IP address and a port (host names are not looked up: the display binds
+/// exactly where it is told).
+fn display_addr(at: &str) -> Result<SocketAddr> {
+    if let Ok(a) = at.trim().parse::<SocketAddr>() {
+        return Ok(a);
+    }
+    let hint = match at.trim().parse::<u16>() {
+        Ok(port) => format!(" (only this machine: 127.0.0.1:{port})"),
+        Err(_) => " (port 0: any free port; host names are not looked up)".to_string(),
+    };
+    bail!("--display {at}: expected an IP address and port, e.g. 127.0.0.1:8080{hint}")
+}
+
+/// The display as a live view.
+struct DisplayView(Display);
+
+impl View for DisplayView {
+    fn report(&self) -> Vec<String> {
+        let s = self.0.stats();
+        let n = |c: &std::sync::atomic::AtomicU64| c.load(Ordering::Relaxed);
+        vec![format!(
+            "display: {} browser connection(s), {} updates sent ({} bytes), control requests: {} carried out, {} refused",
+            n(&s.streams),
+            n(&s.updates),
+            n(&s.bytes),
+            n(&s.accepted),
+            n(&s.refused)
+        )]
+    }
 }

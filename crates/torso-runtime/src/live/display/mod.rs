@@ -1,0 +1,302 @@
+//! The rider's display (`torso run --display ADDR`): a small HTTP server that serves one page,
+//! built into the binary, and keeps it up to date by server-sent events at `[display] rate_hz`.
+//! The page shows what a joystick's feel would tell: the pressures with the centre of pressure
+//! and the β bands, the bending angle against the dead zone, θ_FM and the safety thresholds,
+//! the command inside the torso velocity space, the state in plain words, the calibration cue
+//! and, with the simulation, the course from above.
+//!
+//! Threads, all its own: a feed thread reads the loop's bus (it never blocks the loop: a full
+//! queue drops records for the display only) and makes a snapshot at the display rate; an HTTP
+//! thread answers requests; each connected browser's event stream has a thread that sends the
+//! newest snapshot (a slow browser skips snapshots).
+//!
+//! Control: read-only unless `[display] token` is set. With it, a `POST` carrying
+//! `Authorization: Bearer TOKEN` may do exactly two things: stop (`/api/stop`: an e-stop,
+//! SAF-7, latched; the reset stays on the device) and ask for a calibration
+//! (`/api/calibrate/neutral`, `/api/calibrate/direction`: taken only when the button's gesture
+//! would be, and a calibration commands zero). Nothing the server offers can start motion.
+
+pub mod assets;
+pub mod server;
+pub mod snapshot;
+
+pub use snapshot::{Setup, Snapshot, Tracker, shown};
+
+use crate::live::Remote;
+use crate::log::Record;
+use crate::log::json::ConfigMsg;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use torso_core::config::Device;
+
+/// Records the display's bus queue holds (about a second at 100 Hz).
+pub const QUEUE_RECORDS: usize = 128;
+
+/// The display could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum DisplayError {
+    /// The address could not be bound (in use, not this machine's, no permission).
+    #[error("cannot listen on {addr}: {message}")]
+    Bind {
+        /// The address asked for.
+        addr: SocketAddr,
+        /// What the system said.
+        message: String,
+    },
+    /// A thread could not be started.
+    #[error("cannot start the display's {what} thread: {message}")]
+    Thread {
+        /// Which thread.
+        what: &'static str,
+        /// What the system said.
+        message: String,
+    },
+}
+
+/// How to serve the display.
+#[derive(Debug, Clone)]
+pub struct DisplayOptions {
+    /// Where to listen (port 0: any free port).
+    pub addr: SocketAddr,
+    /// The control token (`None`: read-only).
+    pub token: Option<String>,
+    /// Updates per second.
+    pub rate_hz: f64,
+}
+
+/// What the display did, counted.
+#[derive(Debug, Default)]
+pub struct Stats {
+    /// Pages and assets served.
+    pub pages: AtomicU64,
+    /// Event streams opened.
+    pub streams: AtomicU64,
+    /// Event streams open now.
+    pub streams_open: AtomicU64,
+    /// Snapshots sent, over all streams.
+    pub updates: AtomicU64,
+    /// Bytes sent on the event streams.
+    pub bytes: AtomicU64,
+    /// Snapshots made.
+    pub snapshots: AtomicU64,
+    /// Control requests carried out.
+    pub accepted: AtomicU64,
+    /// Control requests refused.
+    pub refused: AtomicU64,
+    /// Plain answers sent.
+    pub answers: AtomicU64,
+}
+
+/// The newest snapshot and setup, as JSON.
+pub struct Latest {
+    /// Grows with every snapshot.
+    pub seq: u64,
+    /// The newest snapshot (`None` before the first step).
+    pub live: Option<Arc<str>>,
+    /// Grows with every change of the setup.
+    pub setup_version: u64,
+    /// The setup.
+    pub setup: Arc<str>,
+}
+
+/// What the feed, the HTTP thread and the streams share.
+pub struct Shared {
+    latest: Mutex<Latest>,
+    /// Signalled on every new snapshot (and when closing).
+    pub changed: Condvar,
+    closed: AtomicBool,
+    /// Counters.
+    pub stats: Stats,
+}
+
+impl Shared {
+    /// The newest snapshot and setup (a poisoned lock still holds usable JSON text).
+    pub fn lock(&self) -> MutexGuard<'_, Latest> {
+        self.latest.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The display is shutting down.
+    pub fn closed(&self) -> bool {
+        self.closed.load(Ordering::Acquire)
+    }
+
+    fn close(&self) {
+        self.closed.store(true, Ordering::Release);
+        let _guard = self.lock();
+        self.changed.notify_all();
+    }
+}
+
+/// The running display; dropping it stops it.
+pub struct Display {
+    url: String,
+    addr: SocketAddr,
+    shared: Arc<Shared>,
+    server: Arc<tiny_http::Server>,
+    threads: Vec<JoinHandle<()>>,
+}
+
+fn to_json<T: serde::Serialize>(x: &T) -> Arc<str> {
+    serde_json::to_string(x).map_or_else(|e| format!("{{\"error\":\"{e}\"}}").into(), Into::into)
+}
+
+impl Display {
+    /// Binds `opts.addr` and starts serving: the page follows the records of `records` (a bus
+    /// subscription) for a run with `device` whose log starts with `config`; control requests
+    /// go to `remote`.
+    pub fn start(
+        opts: DisplayOptions,
+        device: Device,
+        config: &ConfigMsg,
+        records: Receiver<Record>,
+        remote: Arc<Remote>,
+    ) -> Result<Display, DisplayError> {
+        let server = tiny_http::Server::http(opts.addr).map_err(|e| DisplayError::Bind {
+            addr: opts.addr,
+            message: e.to_string(),
+        })?;
+        let addr = server.server_addr().to_ip().unwrap_or(opts.addr);
+        let server = Arc::new(server);
+        let tracker = Tracker::new(device, config, opts.token.is_some());
+        let (setup, version) = tracker.setup();
+        let shared = Arc::new(Shared {
+            latest: Mutex::new(Latest {
+                seq: 0,
+                live: None,
+                setup_version: version,
+                setup: to_json(setup),
+            }),
+            changed: Condvar::new(),
+            closed: AtomicBool::new(false),
+            stats: Stats::default(),
+        });
+        let thread = |what: &'static str, f: Box<dyn FnOnce() + Send>| {
+            std::thread::Builder::new()
+                .name(format!("torso-display-{what}"))
+                .spawn(f)
+                .map_err(|e| DisplayError::Thread {
+                    what,
+                    message: e.to_string(),
+                })
+        };
+        let period = 1.0 / opts.rate_hz.clamp(1.0, 120.0);
+        let feed = {
+            let shared = Arc::clone(&shared);
+            thread(
+                "feed",
+                Box::new(move || feed(tracker, records, &shared, period)),
+            )?
+        };
+        let http = {
+            let shared = Arc::clone(&shared);
+            let server = Arc::clone(&server);
+            let token = opts.token.clone();
+            thread(
+                "http",
+                Box::new(move || {
+                    while !shared.closed() {
+                        match server.recv_timeout(Duration::from_millis(200)) {
+                            Ok(Some(req)) => {
+                                server::handle(req, &shared, &remote, token.as_deref())
+                            }
+                            Ok(None) => {}
+                            Err(_) => break,
+                        }
+                    }
+                }),
+            )?
+        };
+        Ok(Display {
+            url: format!("http://{addr}/"),
+            addr,
+            shared,
+            server,
+            threads: vec![feed, http],
+        })
+    }
+
+    /// The page's address, e.g. `http://127.0.0.1:8080/`.
+    pub fn url(&self) -> &str {
+        &self.url
+    }
+
+    /// The bound address (the port chosen when 0 was asked for).
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> &Stats {
+        &self.shared.stats
+    }
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        self.shared.close();
+        self.server.unblock();
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The feed thread: takes every record, and at each display period with a new step publishes
+/// a snapshot.
+fn feed(mut tracker: Tracker, records: Receiver<Record>, shared: &Shared, period: f64) {
+    let period = Duration::from_secs_f64(period);
+    let mut next = Instant::now() + period;
+    let mut dirty = false;
+    let mut setup_seen = tracker.setup().1;
+    while !shared.closed() {
+        let wait = next.saturating_duration_since(Instant::now());
+        match records.recv_timeout(wait) {
+            Ok(r) => {
+                dirty |= matches!(r, Record::Step { .. });
+                tracker.take(r);
+                // Take whatever else is queued before looking at the clock.
+                for r in records.try_iter().take(QUEUE_RECORDS) {
+                    dirty |= matches!(r, Record::Step { .. });
+                    tracker.take(r);
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        let now = Instant::now();
+        if now < next {
+            continue;
+        }
+        next += period;
+        if next < now {
+            next = now + period;
+        }
+        let (setup, version) = tracker.setup();
+        let setup = (version != setup_seen).then(|| to_json(setup));
+        setup_seen = version;
+        let live = if dirty {
+            tracker.snapshot().map(|s| to_json(&s))
+        } else {
+            None
+        };
+        dirty = false;
+        if setup.is_none() && live.is_none() {
+            continue;
+        }
+        let mut l = shared.lock();
+        if let Some(s) = setup {
+            l.setup = s;
+            l.setup_version = version;
+        }
+        if let Some(s) = live {
+            l.live = Some(s);
+            l.seq += 1;
+            shared.stats.snapshots.fetch_add(1, Ordering::Relaxed);
+        }
+        shared.changed.notify_all();
+    }
+}

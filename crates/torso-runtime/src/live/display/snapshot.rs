@@ -1,0 +1,672 @@
+//! What the page shows, computed from the loop's records: a [`Setup`] (what changes only with
+//! the profile: thresholds, β bands, the velocity space, the course) and, at the display rate,
+//! a [`Snapshot`] of the newest step with the state explained in plain words. Every number the
+//! page prints as text is formatted here ([`shown`]), so a test can format a logged value the
+//! same way and compare it with what the page shows.
+
+use crate::frames::Frame;
+use crate::log::Record;
+use crate::log::json::ConfigMsg;
+use serde::Serialize;
+use torso_core::calibration::{CalPosture, CuePhase};
+use torso_core::config::Device;
+use torso_core::controller::QUATERNION_NORM_TOLERANCE;
+use torso_core::controller::{Output, RemoteLink};
+use torso_core::deg_from_rad;
+use torso_core::fsr::Reading;
+use torso_core::profile::{Profile, ProfileFile};
+use torso_core::supervisor::{Rule, State};
+use torso_core::weights::weights;
+
+/// The text the page prints for each value (the same function formats a logged value in the
+/// tests).
+pub mod shown {
+    /// A number with `decimals` decimals, without a minus sign on a value that rounds to 0.
+    pub fn fixed(x: f64, decimals: usize) -> String {
+        if !x.is_finite() {
+            return "-".into();
+        }
+        let s = format!("{x:.decimals$}");
+        if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+            s[1..].to_string()
+        } else {
+            s
+        }
+    }
+
+    /// A linear speed (m/s): `0.42`.
+    pub fn speed(v: f64) -> String {
+        fixed(v, 2)
+    }
+
+    /// An angular speed (rad/s): `-0.10`.
+    pub fn turn(w: f64) -> String {
+        fixed(w, 2)
+    }
+
+    /// An angle in degrees: `12.3`; `-` when there is none.
+    pub fn angle(deg: Option<f64>) -> String {
+        deg.map_or_else(|| "-".into(), |d| fixed(d, 1))
+    }
+
+    /// The centre of pressure: `0.12`; `-` without contact.
+    pub fn cop(delta: Option<f64>) -> String {
+        delta.map_or_else(|| "-".into(), |d| fixed(d, 2))
+    }
+
+    /// A time (s) with one decimal.
+    pub fn seconds(t: f64) -> String {
+        fixed(t, 1)
+    }
+}
+
+/// What changes only with the configuration or the profile.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Setup {
+    /// The loop rate (Hz).
+    pub rate_hz: f64,
+    /// Where the inputs come from (`sim`, `emulated`, `hardware`, `replay`).
+    pub source: String,
+    /// The page may offer the stop and calibration buttons (a token is configured).
+    pub control: bool,
+    /// Normalised sensor locations `s_i`, one per FSR.
+    pub sensors: Vec<f64>,
+    /// `β_1..β_4` of the profile in force (`None`: uncalibrated).
+    pub beta: Option<[f64; 4]>,
+    /// `δ_1..δ_5`, each posture's calibrated COP.
+    pub delta_postures: Option<[f64; 5]>,
+    /// Backward safety threshold `θ_BST` (degrees).
+    pub theta_bst: f64,
+    /// Backward full-speed angle `θ_BM` (degrees).
+    pub theta_bm: f64,
+    /// Dead zone, backward end `θ_BT` (degrees).
+    pub theta_bt: f64,
+    /// Dead zone, forward end `θ_FT` (degrees).
+    pub theta_ft: f64,
+    /// Default forward full-speed angle `θ_FM_d` (degrees).
+    pub theta_fm_default: f64,
+    /// Forward safety threshold `θ_FST` (degrees).
+    pub theta_fst: f64,
+    /// Fall angle (degrees).
+    pub fall_angle: f64,
+    /// The device's largest linear speed (m/s).
+    pub v_max: f64,
+    /// The device's largest angular speed (rad/s).
+    pub w_max: f64,
+    /// The edge of the forward velocity space as `(W_w, W_v)` pairs (P = 1, δ swept).
+    pub space_forward: Vec<[f64; 2]>,
+    /// Backward: `W_v_b` (negative) and the largest reverse turn as a fraction of `w_max`.
+    pub backward: [f64; 2],
+    /// The drive profiles' names and speed limits `(name, v_max, w_max)`.
+    pub drive_profiles: Vec<(String, f64, f64)>,
+    /// The simulated course `(x, y)` (m), when there is one.
+    pub course: Option<Vec<[f64; 2]>>,
+}
+
+/// A source whose sample has not been fresh for a while.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Silent {
+    /// `FSR array`, `bar IMU`, `base IMU`.
+    pub source: &'static str,
+    /// For how long (s).
+    pub for_s: f64,
+}
+
+/// The calibration cue.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct CueView {
+    /// `neutral`, `lead_in`, `transition` or `hold`.
+    pub phase: &'static str,
+    /// The posture to take (`SC` ... `SCC`).
+    pub posture: Option<&'static str>,
+    /// What to do, in words.
+    pub text: String,
+    /// Time left in this phase (s).
+    pub left_s: f64,
+    /// Progress through the whole calibration (0 to 1).
+    pub progress: f64,
+    /// Which hold (1-based), of `holds`.
+    pub hold: Option<u8>,
+}
+
+/// The texts the page prints, formatted by [`shown`].
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Texts {
+    /// Step time.
+    pub t: String,
+    /// Linear command.
+    pub v: String,
+    /// Angular command.
+    pub w: String,
+    /// Bending angle.
+    pub theta_b: String,
+    /// θ_FM for the current posture.
+    pub theta_fm: String,
+    /// Centre of pressure.
+    pub delta: String,
+}
+
+/// One update of the page: the newest step, explained.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Snapshot {
+    /// Step number.
+    pub step: u64,
+    /// Step time (s).
+    pub t: f64,
+    /// Supervisor state (`driving`, `estop`, ...).
+    pub state: &'static str,
+    /// The rule acting (`SAF-4`, ...).
+    pub rule: Option<&'static str>,
+    /// `ok`, `drive`, `wait`, `warn` or `stop`: the colour of the state banner.
+    pub tone: &'static str,
+    /// The state in plain words, e.g. `stopped: bar IMU silent for 0.12 s`.
+    pub words: String,
+    /// What to do about it.
+    pub hint: String,
+    /// Command (m/s, rad/s).
+    pub v: f64,
+    /// Angular command (rad/s).
+    pub w: f64,
+    /// Bending angle (degrees).
+    pub theta_b: Option<f64>,
+    /// θ_FM for the current posture (degrees), with a profile and contact.
+    pub theta_fm: Option<f64>,
+    /// Centre of pressure.
+    pub delta: Option<f64>,
+    /// The posture the COP falls in (`SC` ... `SCC`).
+    pub posture: Option<&'static str>,
+    /// Velocity magnitude P.
+    pub p: f64,
+    /// Direction weights.
+    pub w_v: f64,
+    /// Angular direction weight.
+    pub w_w: f64,
+    /// The rider presses the support.
+    pub contact: bool,
+    /// Offset-corrected conductances (µS) of the newest FSR sample.
+    pub lambda: Vec<f64>,
+    /// Sources silent for more than three steps.
+    pub silent: Vec<Silent>,
+    /// The calibration cue, while calibrating.
+    pub cue: Option<CueView>,
+    /// The drive profile in force: `(number from 1, name)`.
+    pub drive_profile: Option<(u8, String)>,
+    /// Where the simulated device is: `[x, y, heading]` (m, m, rad).
+    pub pose: Option<[f64; 3]>,
+    /// The values as the page prints them.
+    pub text: Texts,
+}
+
+/// A posture's words.
+fn posture_words(p: CalPosture) -> &'static str {
+    match p {
+        CalPosture::Sc => "spin right (SC)",
+        CalPosture::Tr => "turn right (TR)",
+        CalPosture::Bf => "forward (BF)",
+        CalPosture::Tl => "turn left (TL)",
+        CalPosture::Scc => "spin left (SCC)",
+    }
+}
+
+const POSTURE_NAMES: [&str; 5] = ["SC", "TR", "BF", "TL", "SCC"];
+
+/// Follows the records and makes the setup and the snapshots.
+pub struct Tracker {
+    device: Device,
+    setup: Setup,
+    profile: Option<Profile>,
+    setup_version: u64,
+    last: Option<(u64, Frame, Output, Option<[f64; 3]>)>,
+    fresh: [Option<f64>; 3],
+    lambda: Vec<f64>,
+    /// A remote e-stop request seen at this step time, and who sent it.
+    remote_stop: Option<(f64, String)>,
+    /// The cause of the latched stop, in words, kept while it is latched.
+    latched: Option<String>,
+    previous: Option<State>,
+}
+
+const SOURCES: [&str; 3] = ["FSR array", "bar IMU", "base IMU"];
+
+impl Tracker {
+    /// A tracker for a run with `device` and the log's first message `config`; `control`: a
+    /// token is configured.
+    pub fn new(device: Device, config: &ConfigMsg, control: bool) -> Tracker {
+        let profile_file = config
+            .profile_toml
+            .as_deref()
+            .and_then(|t| toml::from_str::<ProfileFile>(t).ok());
+        let profile = profile_file.and_then(|p| p.validate(&device).ok());
+        let th = device.thresholds;
+        let drive_profiles = device
+            .drive_profiles
+            .iter()
+            .map(|d| (d.name.to_string(), d.v_max, d.w_max))
+            .collect();
+        let back_turn = device.backward_turn_max_radps.map_or(0.0, |w| {
+            if device.w_max > 0.0 {
+                w / device.w_max
+            } else {
+                0.0
+            }
+        });
+        let setup = Setup {
+            rate_hz: config.rate_hz,
+            source: config.source.clone(),
+            control,
+            sensors: device.locations.to_vec(),
+            beta: None,
+            delta_postures: None,
+            theta_bst: deg_from_rad(th.bst),
+            theta_bm: deg_from_rad(th.bm),
+            theta_bt: deg_from_rad(th.bt),
+            theta_ft: deg_from_rad(th.ft),
+            theta_fm_default: deg_from_rad(device.theta_fm_default),
+            theta_fst: deg_from_rad(th.fst),
+            fall_angle: deg_from_rad(device.safety.fall_angle_rad),
+            v_max: device.v_max,
+            w_max: device.w_max,
+            space_forward: Vec::new(),
+            backward: [device.backward_weight, back_turn],
+            drive_profiles,
+            course: None,
+        };
+        let n = device.fsr_count();
+        let mut t = Tracker {
+            device,
+            setup,
+            profile: None,
+            setup_version: 1,
+            last: None,
+            fresh: [None; 3],
+            lambda: vec![0.0; n],
+            remote_stop: None,
+            latched: None,
+            previous: None,
+        };
+        t.set_profile(profile);
+        t
+    }
+
+    fn set_profile(&mut self, profile: Option<Profile>) {
+        let beta = profile.as_ref().map(|p| p.beta);
+        // The edge of the forward velocity space: P = 1 with δ swept across the support.
+        let b = beta.unwrap_or([-0.6, -0.2, 0.2, 0.6]);
+        let (lo, hi) = (b[0] - 0.5, b[3] + 0.5);
+        let mut edge: Vec<[f64; 2]> = Vec::new();
+        for k in 0..=80 {
+            let d = lo + (hi - lo) * f64::from(k) / 80.0;
+            let wt = weights(d, &b);
+            let p = [wt.w_w, wt.w_v];
+            if edge.last() != Some(&p) {
+                edge.push(p);
+            }
+        }
+        self.setup.space_forward = edge;
+        self.setup.beta = beta;
+        self.setup.delta_postures = profile.as_ref().map(|p| p.delta_postures);
+        self.profile = profile;
+        self.setup_version += 1;
+    }
+
+    /// The setup and its version (it grows on every change).
+    pub fn setup(&self) -> (&Setup, u64) {
+        (&self.setup, self.setup_version)
+    }
+
+    /// Takes one record.
+    pub fn take(&mut self, r: Record) {
+        match r {
+            Record::Step {
+                step,
+                frame,
+                output,
+                pose,
+            } => self.step(step, frame, output, pose.map(|p| [p.x, p.y, p.heading])),
+            Record::Course(points) => {
+                self.setup.course = Some(points.iter().map(|&(x, y)| [x, y]).collect());
+                self.setup_version += 1;
+            }
+            Record::Profile { profile, .. } => {
+                let p = profile.validate(&self.device).ok();
+                self.set_profile(p);
+            }
+            Record::Event { t, kind, text } => {
+                if kind == "remote" && text.starts_with("e-stop") {
+                    self.remote_stop = Some((t, text));
+                }
+            }
+            Record::Loop(_) => {}
+        }
+    }
+
+    fn step(&mut self, step: u64, frame: Frame, output: Output, pose: Option<[f64; 3]>) {
+        let t = frame.t;
+        let ages = self.ages(t);
+        let latched_now = matches!(output.state, State::Fault | State::Estop);
+        if latched_now && !matches!(self.previous, Some(State::Fault | State::Estop)) {
+            self.latched = Some(self.cause(&frame, &output, &ages));
+        } else if !latched_now {
+            self.latched = None;
+        }
+        self.previous = Some(output.state);
+        for (k, fresh) in [
+            frame.fsr.is_some(),
+            frame.bar.is_some(),
+            frame.base.is_some(),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if fresh {
+                self.fresh[k] = Some(t);
+            }
+        }
+        if let Some(volts) = &frame.fsr {
+            let offsets = self.profile.as_ref().map(|p| p.fsr_offsets_us.clone());
+            self.lambda = volts
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| match self.device.divider.conductance_us(v) {
+                    Reading::Conductance(g) => {
+                        let g0 = offsets
+                            .as_ref()
+                            .and_then(|o| o.get(i))
+                            .copied()
+                            .unwrap_or(0.0);
+                        (g - g0).max(0.0)
+                    }
+                    _ => 0.0,
+                })
+                .collect();
+        }
+        self.last = Some((step, frame, output, pose));
+    }
+
+    /// How long each source has not been fresh (s); `None`: never reported.
+    fn ages(&self, t: f64) -> [Option<f64>; 3] {
+        self.fresh.map(|at| at.map(|a| (t - a).max(0.0)))
+    }
+
+    /// Why a stop latched, in words.
+    fn cause(&self, frame: &Frame, o: &Output, ages: &[Option<f64>; 3]) -> String {
+        match o.rule {
+            Some(Rule::Saf7) => match &self.remote_stop {
+                Some((at, text)) if (at - frame.t).abs() < 1e-9 => format!("stopped: {text}"),
+                _ => "stopped: e-stop input".into(),
+            },
+            Some(Rule::Saf3) => {
+                "stopped: fall (bending angle or rate beyond the fall limits)".into()
+            }
+            Some(Rule::Saf4) => {
+                if frame.remote_link == RemoteLink::Silent {
+                    return "stopped: remote e-stop link silent".into();
+                }
+                let s = &self.device.safety;
+                let limits = [s.fsr_timeout_s, s.imu_timeout_s, s.imu_timeout_s];
+                let worst = (0..3)
+                    .filter_map(|k| ages[k].map(|a| (k, a, a / limits[k])))
+                    .filter(|&(_, _, r)| r >= 0.9)
+                    .max_by(|a, b| a.2.total_cmp(&b.2));
+                match worst {
+                    Some((k, a, _)) => {
+                        // The sample of this step is not fresh either: it has been one step
+                        // longer than the last fresh one's age.
+                        format!(
+                            "stopped: {} silent for {} s",
+                            SOURCES[k],
+                            shown::fixed(a, 2)
+                        )
+                    }
+                    None => "stopped: steps overran (the loop ran late)".into(),
+                }
+            }
+            Some(Rule::Saf5) => format!(
+                "stopped: implausible input ({})",
+                implausible(frame, &self.device)
+            ),
+            Some(r) => format!("stopped: {}", r.summary()),
+            None => format!("stopped ({})", o.state.name()),
+        }
+    }
+
+    /// The snapshot of the newest step, if there is one.
+    pub fn snapshot(&self) -> Option<Snapshot> {
+        let (step, frame, o, pose) = self.last.as_ref()?;
+        let t = frame.t;
+        let theta_b = o.theta_b.map(deg_from_rad).filter(|x| x.is_finite());
+        let delta = o.delta.filter(|x| x.is_finite());
+        let th = self.device.thresholds;
+        let theta_fm = match (&self.profile, delta) {
+            (Some(p), Some(d)) => Some(deg_from_rad(p.posture_max.theta_fm(d, th.ft, th.fst))),
+            _ => None,
+        };
+        let posture = match (&self.profile, delta) {
+            (Some(p), Some(d)) => Some(POSTURE_NAMES[band(d, &p.beta)]),
+            _ => None,
+        };
+        let ages = self.ages(t);
+        let quiet_after = 3.0 / self.setup.rate_hz.max(1.0);
+        let silent = (0..3)
+            .filter_map(|k| match ages[k] {
+                Some(a) if a > quiet_after => Some(Silent {
+                    source: SOURCES[k],
+                    for_s: a,
+                }),
+                _ => None,
+            })
+            .collect();
+        let cue = cue_view(o);
+        let drive_profile = o.drive_profile.map(|i| {
+            let name = self
+                .device
+                .drive_profiles
+                .get(usize::from(i))
+                .map(|d| d.name.to_string())
+                .unwrap_or_default();
+            (i + 1, name)
+        });
+        let (tone, words, hint) = self.explain(o, cue.as_ref());
+        Some(Snapshot {
+            step: *step,
+            t,
+            state: o.state.name(),
+            rule: o.rule.map(Rule::id),
+            tone,
+            words,
+            hint,
+            v: o.v,
+            w: o.w,
+            theta_b,
+            theta_fm,
+            delta,
+            posture,
+            p: o.p,
+            w_v: o.w_v,
+            w_w: o.w_w,
+            contact: o.contact,
+            lambda: self.lambda.clone(),
+            silent,
+            cue,
+            drive_profile,
+            pose: *pose,
+            text: Texts {
+                t: shown::seconds(t),
+                v: shown::speed(o.v),
+                w: shown::turn(o.w),
+                theta_b: shown::angle(theta_b),
+                theta_fm: shown::angle(theta_fm),
+                delta: shown::cop(delta),
+            },
+        })
+    }
+
+    /// The state in plain words: the banner's tone, the words and what to do.
+    fn explain(&self, o: &Output, cue: Option<&CueView>) -> (&'static str, String, String) {
+        let s = |x: &str| x.to_string();
+        match o.state {
+            State::Estop | State::Fault => {
+                let words = self
+                    .latched
+                    .clone()
+                    .unwrap_or_else(|| format!("stopped: {}", o.state.name()));
+                (
+                    "stop",
+                    words,
+                    s("Latched. Reset on the device once the cause is gone."),
+                )
+            }
+            State::Stopping => match o.rule {
+                Some(Rule::Saf2) | None => (
+                    "warn",
+                    s("over-bend: return to upright"),
+                    s("Stopping. Come back into the dead zone to drive again."),
+                ),
+                Some(r) => ("warn", format!("stopping: {}", r.summary()), String::new()),
+            },
+            State::Calibrating => {
+                let words = cue.map_or_else(|| s("calibrating"), |c| c.text.clone());
+                ("wait", words, s("The drive is off while calibrating."))
+            }
+            State::Disarmed => {
+                if self.profile.is_none() {
+                    (
+                        "wait",
+                        s("no rider profile: calibrate first"),
+                        s("Double press the button for the direction calibration."),
+                    )
+                } else if o.rule == Some(Rule::Saf6) || !o.contact {
+                    (
+                        "wait",
+                        s("no contact: lean on the support"),
+                        s("Then hold still upright to arm."),
+                    )
+                } else {
+                    (
+                        "wait",
+                        s("hold still to arm"),
+                        s("Stay upright in the dead zone for a moment."),
+                    )
+                }
+            }
+            State::Armed => {
+                if o.rule == Some(Rule::Saf6) || !o.contact {
+                    (
+                        "ok",
+                        s("no contact: lean on the support"),
+                        s("Ready once you press the support."),
+                    )
+                } else {
+                    (
+                        "ok",
+                        s("ready: lean to drive"),
+                        s("Bend forward past the dead zone to move."),
+                    )
+                }
+            }
+            State::Driving => {
+                let hint = match o.rule {
+                    Some(Rule::Saf6) => s("No contact: stopping."),
+                    Some(Rule::Saf9) => s("At the speed or acceleration limit."),
+                    _ => s("Lean back to upright to stop."),
+                };
+                ("drive", s("driving"), hint)
+            }
+        }
+    }
+}
+
+/// Which β band `delta` falls in (0 = SC ... 4 = SCC).
+pub fn band(delta: f64, beta: &[f64; 4]) -> usize {
+    beta.iter().filter(|&&b| delta >= b).count()
+}
+
+fn cue_view(o: &Output) -> Option<CueView> {
+    let c = &o.cue;
+    let (phase, posture, text) = match c.phase {
+        CuePhase::Idle => return None,
+        CuePhase::Neutral => (
+            "neutral",
+            None,
+            "neutral calibration: sit relaxed and upright, hold still".to_string(),
+        ),
+        CuePhase::LeadIn { next } => (
+            "lead_in",
+            Some(next),
+            format!("get ready: first {}", posture_words(next)),
+        ),
+        CuePhase::Transition { posture } => (
+            "transition",
+            Some(posture),
+            format!("move to {}", posture_words(posture)),
+        ),
+        CuePhase::Hold { posture } => (
+            "hold",
+            Some(posture),
+            format!("hold {}: as if at full speed", posture_words(posture)),
+        ),
+    };
+    Some(CueView {
+        phase,
+        posture: posture.map(CalPosture::name),
+        text,
+        left_s: if c.phase_left_s.is_finite() {
+            c.phase_left_s.max(0.0)
+        } else {
+            0.0
+        },
+        progress: if c.progress.is_finite() {
+            c.progress.clamp(0.0, 1.0)
+        } else {
+            0.0
+        },
+        hold: c.hold,
+    })
+}
+
+/// Which input of `frame` is implausible (SAF-5), in words.
+fn implausible(frame: &Frame, device: &Device) -> String {
+    if let Some(v) = &frame.fsr {
+        for (i, &x) in v.iter().enumerate() {
+            match device.divider.conductance_us(x) {
+                Reading::Implausible => return format!("FSR {} reads {x} V", i + 1),
+                Reading::Saturated => return format!("FSR {} saturated", i + 1),
+                Reading::Conductance(_) => {}
+            }
+        }
+    }
+    for (name, q) in [("bar IMU", frame.bar), ("base IMU", frame.base)] {
+        if let Some(q) = q
+            && (!q.is_finite() || (q.norm() - 1.0).abs() > QUATERNION_NORM_TOLERANCE)
+        {
+            return format!("{name} orientation is not a unit quaternion");
+        }
+    }
+    if !frame.t.is_finite() {
+        return "step time is not a number".into();
+    }
+    "an FSR channel saturated for too long".into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shown_numbers_never_read_minus_zero() {
+        assert_eq!(shown::speed(-0.001), "0.00");
+        assert_eq!(shown::speed(-0.006), "-0.01");
+        assert_eq!(shown::angle(Some(12.34)), "12.3");
+        assert_eq!(shown::angle(None), "-");
+        assert_eq!(shown::cop(Some(-0.0)), "0.00");
+    }
+
+    #[test]
+    fn bands_follow_beta() {
+        let b = [-0.6, -0.2, 0.2, 0.6];
+        assert_eq!(band(-1.0, &b), 0);
+        assert_eq!(band(-0.2, &b), 2);
+        assert_eq!(band(0.0, &b), 2);
+        assert_eq!(band(0.7, &b), 4);
+    }
+}
