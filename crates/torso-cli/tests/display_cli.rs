@@ -17,7 +17,7 @@ use std::sync::mpsc::{Receiver, channel};
 use std::time::{Duration, Instant};
 use torso_runtime::live::display::shown;
 use torso_runtime::log::json::{EventMsg, StateMsg};
-use torso_runtime::log::read_topic;
+use torso_runtime::log::{read_log, read_topic};
 
 const TOKEN: &str = "correct-horse-9";
 
@@ -36,26 +36,24 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// Starts `torso run --source sim --display 127.0.0.1:0 --log run.mcap ARGS` (with `config` as
-/// its `--config` when given) and waits for the display's address on stderr.
+/// Starts `torso run --source sim --display 127.0.0.1:0 --log run.mcap ARGS` (another source
+/// when ARGS name one; `config` as its `--config` when given) and waits for the display's
+/// address on stderr.
 fn start(args: &[&str], config: Option<&str>) -> Running {
     let dir = tempfile::tempdir().expect("a scratch folder");
     let log = dir.path().join("run.mcap");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_torso"));
-    cmd.args([
-        "run",
-        "--source",
-        "sim",
-        "--display",
-        "127.0.0.1:0",
-        "--log",
-    ])
-    .arg(&log)
-    .args(args)
-    .current_dir(dir.path())
-    .stdin(Stdio::null())
-    .stdout(Stdio::piped())
-    .stderr(Stdio::piped());
+    cmd.arg("run");
+    if !args.contains(&"--source") {
+        cmd.args(["--source", "sim"]);
+    }
+    cmd.args(["--display", "127.0.0.1:0", "--log"])
+        .arg(&log)
+        .args(args)
+        .current_dir(dir.path())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
     if let Some(text) = config {
         let path = dir.path().join("torso.toml");
         std::fs::write(&path, text).expect("write the config");
@@ -472,5 +470,87 @@ fn a_display_port_in_use_is_a_clear_error_before_anything_is_written() {
     assert!(
         !dir.path().join("run.mcap").exists(),
         "no log for a run that never started"
+    );
+}
+
+#[test]
+fn a_silent_imu_is_named_with_how_long_the_frames_had_nothing_from_it() {
+    let run = start(
+        &[
+            "--source",
+            "emulated",
+            "--fault",
+            "bar-port-closed@3",
+            "--duration",
+            "60",
+        ],
+        None,
+    );
+    let fault = run.state_when("the fault", |v| v["state"] == "fault");
+    assert_eq!(fault["rule"], "SAF-4");
+    let words = fault["words"].as_str().unwrap_or("").to_string();
+    let (_, _dir, log) = run.finish();
+    // From the log's frames: the first fault step, and the bar IMU's last fresh sample before it.
+    let steps = read_log(&log).expect("read the log").steps;
+    let st = states(&log);
+    let first = st
+        .values()
+        .find(|s| s.state == "fault")
+        .expect("a fault in the log");
+    assert_eq!(first.rule.as_deref(), Some("SAF-4"));
+    let heard = steps
+        .iter()
+        .filter(|s| s.step <= first.step && s.frame.bar.is_some())
+        .map(|s| s.frame.t)
+        .next_back()
+        .expect("the bar IMU reported before it fell silent");
+    assert_eq!(
+        words,
+        format!(
+            "stopped: bar IMU silent for {} s",
+            shown::fixed(first.t - heard, 2)
+        )
+    );
+}
+
+#[test]
+fn a_calibration_asked_with_the_token_starts_only_at_rest_and_commands_zero() {
+    let run = start(&["--duration", "60"], Some(&token_config()));
+    let auth = format!("Bearer {TOKEN}");
+    let first = run.state_when("a step at rest", |v| {
+        v["state"] == "disarmed" || v["state"] == "armed"
+    });
+    assert_eq!(first["v"], 0.0);
+    let (status, body) = http(&run.addr, "POST", "/api/calibrate/neutral", Some(&auth));
+    assert_eq!(status, 202, "{body}");
+    run.state_when("the calibration", |v| v["state"] == "calibrating");
+    let driving = run.state_when("driving after it", |v| v["state"] == "driving");
+    let (status, body) = http(&run.addr, "POST", "/api/calibrate/direction", Some(&auth));
+    assert_eq!(status, 202, "{body}");
+    let at = step_of(&driving);
+    run.state_when("50 more steps", |v| step_of(v) >= at + 50);
+    let (_, _dir, log) = run.finish();
+    let st = states(&log);
+    let calibrating: Vec<&StateMsg> = st.values().filter(|s| s.state == "calibrating").collect();
+    assert!(!calibrating.is_empty());
+    assert!(
+        calibrating.iter().all(|s| s.v == 0.0 && s.w == 0.0),
+        "a calibration commands zero"
+    );
+    let ev = events(&log);
+    let said = |kind: &str, text: &str| ev.iter().any(|e| e.kind == kind && e.text == text);
+    assert!(said(
+        "remote",
+        "the display asked for a neutral calibration"
+    ));
+    assert!(said("calibration", "neutral calibration started"));
+    assert!(said(
+        "remote",
+        "the display asked for a direction calibration"
+    ));
+    assert!(
+        !ev.iter()
+            .any(|e| e.kind == "calibration" && e.text.starts_with("direction")),
+        "a calibration asked while driving does not start"
     );
 }

@@ -525,8 +525,16 @@ impl Tracker {
                 Some(r) => ("warn", format!("stopping: {}", r.summary()), String::new()),
             },
             State::Calibrating => {
-                let words = cue.map_or_else(|| s("calibrating"), |c| c.text.clone());
-                ("wait", words, s("The drive is off while calibrating."))
+                let words = match cue {
+                    Some(CueView { hold: Some(k), .. }) => format!("calibrating: hold {k} of 11"),
+                    Some(c) if c.phase == "neutral" => s("calibrating neutral: hold still"),
+                    _ => s("calibrating"),
+                };
+                (
+                    "wait",
+                    words,
+                    s("Follow the cue below. The drive is off while calibrating."),
+                )
             }
             State::Disarmed => {
                 if self.profile.is_none() {

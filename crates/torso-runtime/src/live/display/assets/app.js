@@ -322,6 +322,7 @@ function controlSetup() {
   const token = on ? sessionStorage.getItem(TOKEN_KEY) : null;
   $("token-form").hidden = !on || !!token;
   $("buttons").hidden = !on || !token;
+  if (token) $("ro").textContent = "Stop is an e-stop (reset on the device). A calibration starts only at rest.";
 }
 
 async function control(path, what) {
