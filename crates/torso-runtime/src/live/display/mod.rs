@@ -300,3 +300,150 @@ fn feed(mut tracker: Tracker, records: Receiver<Record>, shared: &Shared, period
         shared.changed.notify_all();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frames::Frame;
+    use crate::live::RemoteInputs;
+    use std::io::{Read, Write};
+    use std::net::TcpStream;
+    use std::sync::mpsc::sync_channel;
+    use torso_core::config::DeviceConfig;
+    use torso_core::controller::Controller;
+
+    fn config() -> ConfigMsg {
+        ConfigMsg {
+            config_toml: String::new(),
+            profile_toml: None,
+            source: "test".into(),
+            rate_hz: 100.0,
+            torso_version: "test".into(),
+        }
+    }
+
+    fn request(addr: SocketAddr, head: &str) -> (u16, String) {
+        let mut s = TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        write!(s, "{head}Host: {addr}\r\nConnection: close\r\n\r\n").unwrap();
+        let mut raw = String::new();
+        s.read_to_string(&mut raw).unwrap();
+        let status = raw
+            .split_whitespace()
+            .nth(1)
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(0);
+        (
+            status,
+            raw.split_once("\r\n\r\n").map_or("", |x| x.1).into(),
+        )
+    }
+
+    /// A display fed one real controller step; returns it, its record queue and the remote.
+    fn serve(token: Option<&str>) -> (Display, std::sync::mpsc::SyncSender<Record>, Arc<Remote>) {
+        let device = DeviceConfig::default().validate().unwrap();
+        let (tx, rx) = sync_channel(16);
+        let remote = Remote::new();
+        let d = Display::start(
+            DisplayOptions {
+                addr: "127.0.0.1:0".parse().unwrap(),
+                token: token.map(String::from),
+                rate_hz: 25.0,
+            },
+            device.clone(),
+            &config(),
+            rx,
+            Arc::clone(&remote),
+        )
+        .unwrap();
+        let mut c = Controller::new(device, None).unwrap();
+        let frame = Frame::default();
+        let output = c.step(&frame.inputs(), 0.0);
+        tx.send(Record::Step {
+            step: 0,
+            frame,
+            output,
+            pose: None,
+        })
+        .unwrap();
+        (d, tx, remote)
+    }
+
+    fn first_state(d: &Display) -> String {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let (status, body) = request(d.addr(), "GET /state.json HTTP/1.1\r\n");
+            if status == 200 {
+                return body;
+            }
+            assert!(Instant::now() < deadline, "no snapshot: {status} {body}");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    #[test]
+    fn a_step_on_the_bus_becomes_a_snapshot_in_plain_words() {
+        let (d, _tx, _remote) = serve(None);
+        let body = first_state(&d);
+        assert!(body.contains("\"step\":0"), "{body}");
+        assert!(body.contains("\"state\":\"disarmed\""), "{body}");
+        assert!(body.contains("no rider profile: calibrate first"), "{body}");
+    }
+
+    #[test]
+    fn stop_reaches_the_loop_only_with_the_token() {
+        let (d, _tx, remote) = serve(Some("token-1234"));
+        let mut inputs = RemoteInputs::new(remote, None);
+        let taken = |inputs: &mut RemoteInputs| {
+            let mut f = Frame::default();
+            inputs.apply(&mut f, 0.0);
+            f.estop
+        };
+        let (status, _) = request(d.addr(), "POST /api/stop HTTP/1.1\r\nContent-Length: 0\r\n");
+        assert_eq!(status, 401);
+        let (status, _) = request(
+            d.addr(),
+            "POST /api/stop HTTP/1.1\r\nAuthorization: Bearer token-12345\r\nContent-Length: 0\r\n",
+        );
+        assert_eq!(status, 403);
+        assert!(!taken(&mut inputs), "a refused request changes nothing");
+        let (status, body) = request(
+            d.addr(),
+            "POST /api/stop HTTP/1.1\r\nAuthorization: Bearer token-1234\r\nContent-Length: 0\r\n",
+        );
+        assert_eq!(status, 200, "{body}");
+        assert!(taken(&mut inputs));
+        assert_eq!(d.stats().accepted.load(Ordering::Relaxed), 1);
+        assert_eq!(d.stats().refused.load(Ordering::Relaxed), 2);
+    }
+
+    #[test]
+    fn the_event_stream_sends_the_setup_then_snapshots() {
+        let (d, _tx, _remote) = serve(None);
+        first_state(&d);
+        let mut s = TcpStream::connect(d.addr()).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        write!(s, "GET /events HTTP/1.1\r\nHost: {}\r\n\r\n", d.addr()).unwrap();
+        let mut got = Vec::new();
+        let mut buf = [0u8; 4096];
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while !String::from_utf8_lossy(&got).contains("\ndata: {\"step\":0") {
+            assert!(
+                Instant::now() < deadline,
+                "{}",
+                String::from_utf8_lossy(&got)
+            );
+            match s.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => got.extend_from_slice(&buf[..n]),
+            }
+        }
+        let text = String::from_utf8_lossy(&got);
+        assert!(text.starts_with("HTTP/1.1 200 OK\r\nContent-Type: text/event-stream"));
+        assert!(
+            text.contains("event: setup\ndata: {\"rate_hz\":100.0"),
+            "{text}"
+        );
+        assert!(text.contains("\ndata: {\"step\":0"), "{text}");
+    }
+}
