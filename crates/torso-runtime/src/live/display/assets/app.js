@@ -268,6 +268,12 @@ function onLive(s) {
   $("hint").textContent = silent && s.tone !== "stop" ? `${s.hint} (${silent})` : s.hint;
   const dp = s.drive_profile ? ` · drive profile ${s.drive_profile[0]}: ${s.drive_profile[1]}` : "";
   $("meta").textContent = `${s.state}${s.rule ? " " + s.rule : ""} · step ${s.step} · ${s.text.t} s${dp}`;
+  const pill = $("drive-profile");
+  pill.hidden = !s.drive_profile;
+  if (s.drive_profile) {
+    const lim = setup.drive_profiles[s.drive_profile[0] - 1];
+    pill.textContent = `drive profile ${s.drive_profile[0]}: ${s.drive_profile[1]}${lim ? ` (up to ${lim[1].toFixed(1)} m/s)` : ""}`;
+  }
   $("v").textContent = s.text.v;
   $("w").textContent = s.text.w;
   $("theta").textContent = s.text.theta_b;
