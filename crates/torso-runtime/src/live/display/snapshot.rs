@@ -185,7 +185,7 @@ pub struct Snapshot {
     pub contact: bool,
     /// Offset-corrected conductances (µS) of the newest FSR sample.
     pub lambda: Vec<f64>,
-    /// Sources silent for more than three steps.
+    /// Sources without a fresh sample for more than half their timeout.
     pub silent: Vec<Silent>,
     /// The calibration cue, while calibrating.
     pub cue: Option<CueView>,
@@ -383,6 +383,12 @@ impl Tracker {
         self.last = Some((step, frame, output, pose));
     }
 
+    /// The staleness timeouts (s) of the FSR array and the two IMUs (SAF-4).
+    fn timeouts(&self) -> [f64; 3] {
+        let s = &self.device.safety;
+        [s.fsr_timeout_s, s.imu_timeout_s, s.imu_timeout_s]
+    }
+
     /// How long each source has not been fresh (s); `None`: never reported.
     fn ages(&self, t: f64) -> [Option<f64>; 3] {
         self.fresh.map(|at| at.map(|a| (t - a).max(0.0)))
@@ -393,7 +399,7 @@ impl Tracker {
         match o.rule {
             Some(Rule::Saf7) => match &self.remote_stop {
                 Some((at, text)) if (at - frame.t).abs() < 1e-9 => format!("stopped: {text}"),
-                _ => "stopped: e-stop input".into(),
+                _ => "stopped: e-stop input on the device".into(),
             },
             Some(Rule::Saf3) => {
                 "stopped: fall (bending angle or rate beyond the fall limits)".into()
@@ -402,8 +408,10 @@ impl Tracker {
                 if frame.remote_link == RemoteLink::Silent {
                     return "stopped: remote e-stop link silent".into();
                 }
-                let s = &self.device.safety;
-                let limits = [s.fsr_timeout_s, s.imu_timeout_s, s.imu_timeout_s];
+                if let Some(k) = (0..3).find(|&k| ages[k].is_none()) {
+                    return format!("stopped: {} has not reported", SOURCES[k]);
+                }
+                let limits = self.timeouts();
                 let worst = (0..3)
                     .filter_map(|k| ages[k].map(|a| (k, a, a / limits[k])))
                     .filter(|&(_, _, r)| r >= 0.9)
@@ -446,10 +454,11 @@ impl Tracker {
             _ => None,
         };
         let ages = self.ages(t);
-        let quiet_after = 3.0 / self.setup.rate_hz.max(1.0);
+        // Half its timeout without a fresh sample: worth a word before SAF-4 acts.
+        let limits = self.timeouts();
         let silent = (0..3)
             .filter_map(|k| match ages[k] {
-                Some(a) if a > quiet_after => Some(Silent {
+                Some(a) if a > 0.5 * limits[k] => Some(Silent {
                     source: SOURCES[k],
                     for_s: a,
                 }),
