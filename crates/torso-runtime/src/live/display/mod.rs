@@ -417,13 +417,11 @@ mod tests {
         assert_eq!(d.stats().refused.load(Ordering::Relaxed), 2);
     }
 
-    #[test]
-    fn the_event_stream_sends_the_setup_then_snapshots() {
-        let (d, _tx, _remote) = serve(None);
-        first_state(&d);
-        let mut s = TcpStream::connect(d.addr()).unwrap();
+    /// Opens `/events` and reads until the first snapshot.
+    fn events_until_a_snapshot(addr: SocketAddr) -> String {
+        let mut s = TcpStream::connect(addr).unwrap();
         s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-        write!(s, "GET /events HTTP/1.1\r\nHost: {}\r\n\r\n", d.addr()).unwrap();
+        write!(s, "GET /events HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
         let mut got = Vec::new();
         let mut buf = [0u8; 4096];
         let deadline = Instant::now() + Duration::from_secs(10);
@@ -438,12 +436,25 @@ mod tests {
                 Ok(n) => got.extend_from_slice(&buf[..n]),
             }
         }
-        let text = String::from_utf8_lossy(&got);
-        assert!(text.starts_with("HTTP/1.1 200 OK\r\nContent-Type: text/event-stream"));
-        assert!(
-            text.contains("event: setup\ndata: {\"rate_hz\":100.0"),
-            "{text}"
-        );
-        assert!(text.contains("\ndata: {\"step\":0"), "{text}");
+        String::from_utf8_lossy(&got).into_owned()
+    }
+
+    #[test]
+    fn every_browser_s_event_stream_gets_the_setup_then_snapshots() {
+        let (d, _tx, _remote) = serve(None);
+        first_state(&d);
+        let addr = d.addr();
+        let streams: Vec<_> = (0..3)
+            .map(|_| std::thread::spawn(move || events_until_a_snapshot(addr)))
+            .collect();
+        for s in streams {
+            let text = s.join().unwrap();
+            assert!(text.starts_with("HTTP/1.1 200 OK\r\nContent-Type: text/event-stream"));
+            assert!(
+                text.contains("event: setup\ndata: {\"rate_hz\":100.0"),
+                "{text}"
+            );
+            assert!(text.contains("\ndata: {\"step\":0"), "{text}");
+        }
     }
 }
