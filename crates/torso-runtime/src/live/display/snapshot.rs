@@ -668,6 +668,147 @@ fn implausible(frame: &Frame, device: &Device) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use torso_core::Channels;
+    use torso_core::bend::Quat;
+    use torso_core::config::DeviceConfig;
+    use torso_core::controller::Controller;
+
+    /// A rider at rest, upright and pressing the support evenly, at step `k` (100 Hz).
+    fn rest(k: u64) -> Frame {
+        let mut fsr = Channels::new();
+        for _ in 0..5 {
+            let _ = fsr.push(1.0);
+        }
+        Frame {
+            t: k as f64 * 0.01,
+            fsr: Some(fsr),
+            bar: Some(Quat::IDENTITY),
+            base: Some(Quat::IDENTITY),
+            ..Frame::default()
+        }
+    }
+
+    /// Runs the controller (with the example profile) over `frames`, handing each step and the
+    /// `events` (by step) to a tracker; returns the last snapshot.
+    fn words_after(steps: u64, frame: impl Fn(u64) -> Frame, events: &[(u64, &str)]) -> Snapshot {
+        let device = DeviceConfig::default().validate().unwrap();
+        let profile: ProfileFile = toml::from_str(crate::templates::EXAMPLE_PROFILE_TOML).unwrap();
+        let mut c = Controller::new(device.clone(), Some(&profile)).unwrap();
+        let config = ConfigMsg {
+            config_toml: String::new(),
+            profile_toml: Some(crate::files::profile_toml(&profile)),
+            source: "test".into(),
+            rate_hz: 100.0,
+            torso_version: "test".into(),
+        };
+        let mut tr = Tracker::new(device, &config, false);
+        for k in 0..steps {
+            let f = frame(k);
+            for (_, text) in events.iter().filter(|(at, _)| *at == k) {
+                tr.take(Record::Event {
+                    t: f.t,
+                    kind: "remote",
+                    text: text.to_string(),
+                });
+            }
+            let output = c.step(&f.inputs(), f.t);
+            tr.take(Record::Step {
+                step: k,
+                frame: f,
+                output,
+                pose: None,
+            });
+        }
+        tr.snapshot().unwrap()
+    }
+
+    #[test]
+    fn at_rest_it_says_hold_still_then_ready() {
+        let s = words_after(5, rest, &[]);
+        assert_eq!(
+            (s.state, s.words.as_str()),
+            ("disarmed", "hold still to arm")
+        );
+        assert!(s.posture.is_some() && s.theta_fm.is_some());
+        let s = words_after(300, rest, &[]);
+        assert_eq!(
+            (s.state, s.words.as_str()),
+            ("armed", "ready: lean to drive")
+        );
+    }
+
+    #[test]
+    fn leaning_too_far_says_return_to_upright_and_letting_go_says_no_contact() {
+        // Armed at rest, then a slow lean (20 °/s, below the fall rate) past θ_FST.
+        let lean = |k: u64| {
+            let deg = if k < 300 { 0.0 } else { 0.2 * (k - 300) as f64 };
+            Frame {
+                bar: Some(Quat::from_axis_angle([0.0, 1.0, 0.0], deg.to_radians())),
+                ..rest(k)
+            }
+        };
+        let s = words_after(520, lean, &[]);
+        assert!(s.theta_b.is_some_and(|t| t > 40.0), "{:?}", s.theta_b);
+        assert_eq!((s.state, s.rule), ("stopping", Some("SAF-2")));
+        assert_eq!(
+            (s.tone, s.words.as_str()),
+            ("warn", "over-bend: return to upright")
+        );
+        let off = |k: u64| {
+            let mut f = rest(k);
+            if k >= 300
+                && let Some(v) = f.fsr.as_mut()
+            {
+                v.iter_mut().for_each(|x| *x = 0.0);
+            }
+            f
+        };
+        let s = words_after(320, off, &[]);
+        assert_eq!(s.words, "no contact: lean on the support");
+        assert_eq!(s.posture, None);
+    }
+
+    #[test]
+    fn a_latched_stop_says_why() {
+        let estop_at = |k| Frame {
+            estop: k == 200,
+            ..rest(k)
+        };
+        let s = words_after(250, estop_at, &[(200, "e-stop from the display")]);
+        assert_eq!((s.state, s.rule), ("estop", Some("SAF-7")));
+        assert_eq!(s.words, "stopped: e-stop from the display");
+        assert_eq!(s.tone, "stop");
+        let s = words_after(250, estop_at, &[]);
+        assert_eq!(s.words, "stopped: e-stop input on the device");
+        let bar_gone = |k| Frame {
+            bar: (k < 200).then_some(Quat::IDENTITY),
+            ..rest(k)
+        };
+        let s = words_after(260, bar_gone, &[]);
+        assert_eq!((s.state, s.rule), ("fault", Some("SAF-4")));
+        assert!(
+            s.words.starts_with("stopped: bar IMU silent for 0.1"),
+            "{}",
+            s.words
+        );
+        let bad_base = |k| Frame {
+            base: Some(if k == 200 {
+                Quat {
+                    w: 2.0,
+                    ..Quat::IDENTITY
+                }
+            } else {
+                Quat::IDENTITY
+            }),
+            ..rest(k)
+        };
+        let s = words_after(220, bad_base, &[]);
+        assert_eq!((s.state, s.rule), ("fault", Some("SAF-5")));
+        assert_eq!(
+            s.words,
+            "stopped: implausible input (base IMU orientation is not a unit quaternion)"
+        );
+    }
 
     #[test]
     fn shown_numbers_never_read_minus_zero() {
