@@ -24,7 +24,9 @@ pub struct LiveArgs {
     /// channels of the MCAP log (e.g. 127.0.0.1:8765).
     #[arg(long, value_name = "ADDR")]
     pub foxglove: Option<String>,
-    /// Serve the rider's display at this address (e.g. 127.0.0.1:8080): open it in a browser.
+    /// Serve the rider's display at this address (e.g. 127.0.0.1:8080; port 0: any free port,
+    /// printed on stderr): open it in a browser. Read-only unless `[display] token` is set; with
+    /// it, the page can only stop the device or start a calibration.
     #[arg(long, value_name = "ADDR")]
     pub display: Option<String>,
 }

@@ -274,12 +274,14 @@ function onLive(s) {
     const lim = setup.drive_profiles[s.drive_profile[0] - 1];
     pill.textContent = `drive profile ${s.drive_profile[0]}: ${s.drive_profile[1]}${lim ? ` (up to ${lim[1].toFixed(1)} m/s)` : ""}`;
   }
-  $("v").textContent = s.text.v;
-  $("w").textContent = s.text.w;
-  $("theta").textContent = s.text.theta_b;
-  $("theta-fm").textContent = s.text.theta_fm;
-  $("p").textContent = s.p.toFixed(2);
-  $("delta").textContent = s.text.delta;
+  const show = (id, key, text) => { const e = $(id); e.textContent = text; e.dataset[key] = text; };
+  show("v", "v", s.text.v);
+  show("w", "w", s.text.w);
+  show("theta", "theta", s.text.theta_b);
+  show("theta-fm", "thetaFm", s.text.theta_fm);
+  show("p", "p", s.p.toFixed(2));
+  show("delta", "delta", s.text.delta);
+  $("words").dataset.state = s.state;
   $("posture").textContent = s.posture ? `${s.posture} ${POSTURE_WORDS[s.posture]}` : s.contact ? "-" : "no contact";
   updateSpace(s);
   updateGauge(s);
