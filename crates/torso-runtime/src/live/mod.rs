@@ -5,6 +5,7 @@
 
 pub mod bus;
 pub mod config;
+pub mod display;
 #[cfg(feature = "foxglove")]
 pub mod foxglove;
 pub mod remote;
