@@ -19,6 +19,8 @@ use torso_runtime::live::display::shown;
 use torso_runtime::log::json::{EventMsg, StateMsg};
 use torso_runtime::log::{read_log, read_topic};
 
+mod common;
+
 const TOKEN: &str = "correct-horse-9";
 
 /// A `torso run` serving the display, in its own scratch folder.
@@ -30,10 +32,6 @@ struct Running {
     addr: String,
     url: String,
     stderr: Receiver<String>,
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// Starts `torso run --source sim --display 127.0.0.1:0 --log run.mcap ARGS` (another source
@@ -199,7 +197,7 @@ fn step_of(v: &Value) -> u64 {
 
 #[test]
 fn the_page_shows_what_the_log_says_as_the_run_goes_on() {
-    let browser = repo().join("tests/browser");
+    let browser = common::repo().join("tests/browser");
     let chromium = std::env::var_os("TORSO_CHROMIUM")
         .map_or(PathBuf::from("/usr/bin/chromium"), PathBuf::from);
     assert!(
@@ -280,7 +278,8 @@ fn the_page_shows_what_the_log_says_as_the_run_goes_on() {
         png.len()
     );
     if std::env::var_os("TORSO_UPDATE_SCREENSHOT").is_some_and(|v| v == "1") {
-        std::fs::write(repo().join("docs/display.png"), &png).expect("write docs/display.png");
+        std::fs::write(common::repo().join("docs/display.png"), &png)
+            .expect("write docs/display.png");
     }
     assert!(
         stdout.contains("display: ") && !stdout.contains("display: 0 browser connection(s)"),

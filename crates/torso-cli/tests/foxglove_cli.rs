@@ -8,18 +8,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-/// The venv Python (`./test.sh` makes it, with `websockets` and `mcap`).
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("TORSO_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
-    assert!(
-        venv.exists(),
-        "the Python test peers are missing: run ./test.sh (it makes .venv) or set TORSO_PYTHON"
-    );
-    venv
-}
+mod common;
 
 fn peer() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/foxglove_peer.py")
@@ -57,7 +46,7 @@ fn a_foxglove_client_sees_the_channels_and_bytes_of_the_log_live() {
     let url = url.expect("torso run prints the foxglove address");
     assert!(url.starts_with("ws://127.0.0.1:"), "{url}");
     let recorded = dir.path().join("live.json");
-    let o = Command::new(python())
+    let o = Command::new(common::python("websockets, mcap"))
         .arg(peer())
         .args(["listen", &url])
         .arg(&recorded)
@@ -80,7 +69,7 @@ fn a_foxglove_client_sees_the_channels_and_bytes_of_the_log_live() {
     std::thread::spawn(move || for _ in err.lines() {});
     let status = child.wait().unwrap();
     assert!(status.success());
-    let o = Command::new(python())
+    let o = Command::new(common::python("websockets, mcap"))
         .arg(peer())
         .arg("compare")
         .arg(&recorded)

@@ -12,21 +12,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use torso_runtime::log::ros::{Twist, from_cdr};
 
+mod common;
+
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
-}
-
-/// The Python with `cyclonedds` (`./test.sh` makes it).
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("TORSO_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
-    assert!(
-        venv.exists(),
-        "the Python DDS peer is missing: run ./test.sh (it makes .venv with cyclonedds) or set TORSO_PYTHON"
-    );
-    venv
 }
 
 fn scripts() -> PathBuf {
@@ -95,7 +84,7 @@ fn peer_run(
     let cyclone = format!("file://{}", scripts().join("cyclone_lo.xml").display());
     let mut cmd = Command::new("unshare");
     cmd.args(["-n", "sh", "-c", "ip link set lo up && exec \"$@\"", "sh"])
-        .arg(python())
+        .arg(common::python("cyclonedds"))
         .arg(&peer)
         .args(["--domain", domain, "--out"])
         .arg(&out)

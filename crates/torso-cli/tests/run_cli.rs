@@ -8,6 +8,8 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
+mod common;
+
 fn torso(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_torso"))
         .args(args)
@@ -29,23 +31,10 @@ fn ok(o: &Output) -> String {
     text(&o.stdout)
 }
 
-/// The Python with `mcap` and `mcap-ros2-support` (`./test.sh` makes it).
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("TORSO_PYTHON") {
-        return PathBuf::from(p);
-    }
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
-    assert!(
-        venv.exists(),
-        "the Python MCAP readers are missing: run ./test.sh (it makes .venv) or set TORSO_PYTHON"
-    );
-    venv
-}
-
 /// What the independent Python readers find in a log (scripts/check_log.py).
 fn python_reads(log: &Path, replay_csv: Option<&Path>) -> Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/check_log.py");
-    let mut cmd = Command::new(python());
+    let mut cmd = Command::new(common::python("mcap, mcap-ros2-support"));
     cmd.arg(script).arg(log);
     if let Some(c) = replay_csv {
         cmd.arg(c);

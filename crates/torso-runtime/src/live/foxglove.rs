@@ -1,5 +1,5 @@
 //! The Foxglove live view of `torso run --foxglove ADDR`: the run's records, encoded by the
-//! log's own [`Encoder`](crate::log::encode::Encoder) into the log's channels (same topics,
+//! log's own [`Encoder`] into the log's channels (same topics,
 //! schemas and bytes as the MCAP file), served over the Foxglove WebSocket protocol by the
 //! Foxglove SDK, so the layouts an engineer uses for recordings work live. It runs on its own
 //! thread (and the SDK's runtime), fed by the bus; the control loop never waits for it.

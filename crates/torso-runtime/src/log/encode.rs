@@ -111,16 +111,7 @@ impl Encoder {
         log_ns: u64,
         m: &T,
     ) -> Result<(), EncodeError> {
-        let data = serde_json::to_vec(m).map_err(|e| EncodeError {
-            topic,
-            message: e.to_string(),
-        })?;
-        out.push(Message {
-            topic,
-            log_ns,
-            data,
-        });
-        Ok(())
+        Self::push(out, topic, log_ns, serde_json::to_vec(m))
     }
 
     fn cdr<T: serde::Serialize>(
@@ -129,7 +120,16 @@ impl Encoder {
         log_ns: u64,
         m: &T,
     ) -> Result<(), EncodeError> {
-        let data = to_cdr(m).map_err(|e| EncodeError {
+        Self::push(out, topic, log_ns, to_cdr(m))
+    }
+
+    fn push<E: std::fmt::Display>(
+        out: Out,
+        topic: &'static str,
+        log_ns: u64,
+        data: Result<Vec<u8>, E>,
+    ) -> Result<(), EncodeError> {
+        let data = data.map_err(|e| EncodeError {
             topic,
             message: e.to_string(),
         })?;
