@@ -128,34 +128,44 @@ class Float32MultiArray_(idl.IdlStruct, typename="std_msgs::msg::dds_::Float32Mu
     data: types.sequence[types.float32]
 
 
-@dataclass
-@annotate.final
-class Gid_(idl.IdlStruct, typename="rmw_dds_common::msg::dds_::Gid_"):
-    # Iron and newer (Jazzy, Kilted, Lyrical): uint8[16]; Humble had char[24].
-    data: types.array[types.uint8, 16]
+def graph_types(gid_bytes):
+    """The ROS graph message (`ros_discovery_info`) with a Gid of `gid_bytes`: 16 (uint8[16]) in
+    Iron and newer (Jazzy, Kilted, Lyrical), 24 (char[24], the GUID then zeros) in Humble."""
 
+    @dataclass
+    @annotate.final
+    class Gid_(idl.IdlStruct, typename="rmw_dds_common::msg::dds_::Gid_"):
+        data: types.array[types.uint8, gid_bytes]
 
-@dataclass
-@annotate.final
-class NodeEntitiesInfo_(idl.IdlStruct, typename="rmw_dds_common::msg::dds_::NodeEntitiesInfo_"):
-    node_namespace: str
-    node_name: str
-    reader_gid_seq: types.sequence[Gid_]
-    writer_gid_seq: types.sequence[Gid_]
+    @dataclass
+    @annotate.final
+    class NodeEntitiesInfo_(idl.IdlStruct, typename="rmw_dds_common::msg::dds_::NodeEntitiesInfo_"):
+        node_namespace: str
+        node_name: str
+        reader_gid_seq: types.sequence[Gid_]
+        writer_gid_seq: types.sequence[Gid_]
 
+    @dataclass
+    @annotate.final
+    class ParticipantEntitiesInfo_(
+        idl.IdlStruct, typename="rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"
+    ):
+        gid: Gid_
+        node_entities_info_seq: types.sequence[NodeEntitiesInfo_]
 
-@dataclass
-@annotate.final
-class ParticipantEntitiesInfo_(
-    idl.IdlStruct, typename="rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"
-):
-    gid: Gid_
-    node_entities_info_seq: types.sequence[NodeEntitiesInfo_]
+    return ParticipantEntitiesInfo_
 
 
 def bits(x):
     """The IEEE-754 bits of a double, as an integer (exact, and tells -0.0 from 0.0)."""
     return struct.unpack("<Q", struct.pack("<d", x))[0]
+
+
+def gid(g):
+    """A Gid as the hex of the DDS GUID it holds (Humble's 24 bytes are the GUID then zeros;
+    other padding is kept, so that it cannot match a GUID)."""
+    b = bytes(g.data)
+    return b[:16].hex() if not any(b[16:]) else b.hex()
 
 
 def valid(samples):
@@ -172,6 +182,8 @@ def main():
     ap.add_argument("--silent-after", type=float, default=1.0)
     ap.add_argument("--term-when-moving", action="store_true", help="SIGTERM the child once it drives")
     ap.add_argument("--namespace", default="/", help="torso's [ros2] namespace (its topics')")
+    ap.add_argument("--gid-bytes", type=int, choices=(16, 24), default=16,
+                    help="the Gid size of torso's ROS distribution: 16 (Jazzy), 24 (Humble)")
     ap.add_argument("--timeout", type=float, default=120.0, help="kill the child after this long")
     ap.add_argument("cmd", nargs=argparse.REMAINDER)
     a = ap.parse_args()
@@ -201,7 +213,7 @@ def main():
     # The ROS graph: what `ros2 node list` and `ros2 node info` read (not an `rt/` topic).
     graph_rd = DataReader(
         dp,
-        Topic(dp, "ros_discovery_info", ParticipantEntitiesInfo_),
+        Topic(dp, "ros_discovery_info", graph_types(a.gid_bytes)),
         qos=Qos(
             Policy.Reliability.Reliable(duration(seconds=1)),
             Policy.Durability.TransientLocal,
@@ -279,8 +291,8 @@ def main():
         for s in valid(graph_rd.take(N=100)):
             for n in s.node_entities_info_seq:
                 out["ros_nodes"][n.node_namespace.rstrip("/") + "/" + n.node_name] = {
-                    "readers": [bytes(g.data).hex() for g in n.reader_gid_seq],
-                    "writers": [bytes(g.data).hex() for g in n.writer_gid_seq],
+                    "readers": [gid(g) for g in n.reader_gid_seq],
+                    "writers": [gid(g) for g in n.writer_gid_seq],
                 }
         for h in cmd_rd.get_matched_publications():
             try:

@@ -14,6 +14,21 @@ use torso_runtime::log::ros::{Twist, from_cdr};
 
 mod common;
 
+/// The Gid size in the ROS graph message of the distribution torso was built for: 24 bytes in
+/// Humble (`--features ros2-humble`), 16 in Iron and newer (the default, Jazzy).
+const GID_BYTES: &str = if cfg!(feature = "ros2-humble") {
+    "24"
+} else {
+    "16"
+};
+
+/// The distribution torso's end-of-run line names.
+const DISTRO: &str = if cfg!(feature = "ros2-humble") {
+    "humble"
+} else {
+    "jazzy"
+};
+
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
@@ -86,7 +101,7 @@ fn peer_run(
     cmd.args(["-n", "sh", "-c", "ip link set lo up && exec \"$@\"", "sh"])
         .arg(common::python("cyclonedds"))
         .arg(&peer)
-        .args(["--domain", domain, "--out"])
+        .args(["--domain", domain, "--gid-bytes", GID_BYTES, "--out"])
         .arg(&out)
         .args(peer_args)
         .arg("--")
@@ -261,7 +276,7 @@ fn cyclone_dds_receives_cmd_vel_bit_for_bit_as_the_log_holds_it() {
     }
     assert_eq!(s["imu_frames"], serde_json::json!(["bar", "base"]));
     assert_eq!(s["fsr_channels"], 5);
-    // The ROS graph (what `ros2 node list` / `ros2 node info` read, with Jazzy's 16-byte Gid):
+    // The ROS graph (what `ros2 node list` / `ros2 node info` read, with the distribution's Gid):
     // the node is /torso and the /cmd_vel writer the peer matched is one of its writers.
     let writers: Vec<&str> = s["ros_nodes"]["/torso"]["writers"]
         .as_array()
@@ -405,7 +420,7 @@ fn a_namespaced_node_has_its_topics_and_its_e_stop_in_its_namespace() {
     let logged = logged_cmd_vel(&run.log()).len();
     assert!(
         out.contains(&format!(
-            "ros2: node /chair1/seat on domain 65 (jazzy), published {logged} /chair1/cmd_vel, received 1 /chair1/torso/estop (1 true)"
+            "ros2: node /chair1/seat on domain 65 ({DISTRO}), published {logged} /chair1/cmd_vel, received 1 /chair1/torso/estop (1 true)"
         )),
         "{out}"
     );
@@ -425,7 +440,7 @@ fn sigterm_stops_a_ros2_run_cleanly_with_its_node_and_a_complete_log() {
     let logged = logged_cmd_vel(&run.log()).len();
     assert!(
         out.contains(&format!(
-            "ros2: node /torso on domain 66 (jazzy), published {logged} /cmd_vel"
+            "ros2: node /torso on domain 66 ({DISTRO}), published {logged} /cmd_vel"
         )),
         "every logged step was published before the node stopped: {out}"
     );
