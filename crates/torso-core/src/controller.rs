@@ -211,6 +211,12 @@ pub struct Output {
     pub w_w: f64,
     /// The rider presses the support.
     pub contact: bool,
+    /// Offset-corrected conductances `λ_i` (µS) the mapping used: the offsets in force,
+    /// including what offset tracking added (one per FSR in use).
+    pub lambda: Channels,
+    /// The forward maximum `θ_FM` the mapping used (rad); `None` without a mapping this step
+    /// (no complete profile or no bending angle).
+    pub theta_fm: Option<f64>,
     /// `θ_b` beyond a safety threshold.
     pub over_bend: bool,
     /// Supervisor state after this step.
@@ -1020,6 +1026,11 @@ impl Controller {
             w_v: m.w_v,
             w_w: m.w_w,
             contact: mapped.contact,
+            lambda: mapped.lambda[..self.device.fsr_count()]
+                .iter()
+                .copied()
+                .collect(),
+            theta_fm: mapped.map.map(|m| m.theta_fm),
             over_bend: mapped.over_bend,
             state: d.state,
             rule: d.rule,

@@ -463,6 +463,17 @@ fn resting_offsets_follow_creep_within_their_bounds_and_each_step_is_a_notice() 
             CAL[i] + target
         );
     }
+    // The step's λ (what a display shows) is against the offsets in force, not the calibrated.
+    let last = out.last().unwrap();
+    for i in 0..5 {
+        let want = (crept[i] - off[i]).max(0.0);
+        assert!(
+            (last.lambda[i] - want).abs() < 1e-9 && (want - (crept[i] - CAL[i])).abs() > 0.05,
+            "FSR {}: λ {} vs {want}",
+            i + 1,
+            last.lambda[i]
+        );
+    }
     // Calibrated values are kept apart (a saved profile keeps them).
     assert_eq!(rig.c.calibrated_fsr_offsets().unwrap().as_slice(), &CAL);
     assert_eq!(

@@ -16,7 +16,7 @@ use torso_core::deg_from_rad;
 use torso_core::fsr::Reading;
 use torso_core::profile::{Profile, ProfileFile};
 use torso_core::supervisor::{Rule, State};
-use torso_core::weights::weights;
+use torso_core::weights::{Posture, weights};
 
 /// The text the page prints for each value (the same function formats a logged value in the
 /// tests).
@@ -208,8 +208,6 @@ fn posture_words(p: CalPosture) -> &'static str {
     }
 }
 
-const POSTURE_NAMES: [&str; 5] = ["SC", "TR", "BF", "TL", "SCC"];
-
 /// Follows the records and makes the setup and the snapshots.
 pub struct Tracker {
     device: Device,
@@ -218,7 +216,6 @@ pub struct Tracker {
     setup_version: u64,
     last: Option<(u64, Frame, Output, Option<[f64; 3]>)>,
     fresh: [Option<f64>; 3],
-    lambda: Vec<f64>,
     /// A remote e-stop request seen at this step time, and who sent it.
     remote_stop: Option<(f64, String)>,
     /// The cause of the latched stop, in words, kept while it is latched.
@@ -271,7 +268,6 @@ impl Tracker {
             drive_profiles,
             course: None,
         };
-        let n = device.fsr_count();
         let mut t = Tracker {
             device,
             setup,
@@ -279,7 +275,6 @@ impl Tracker {
             setup_version: 1,
             last: None,
             fresh: [None; 3],
-            lambda: vec![0.0; n],
             remote_stop: None,
             latched: None,
             previous: None,
@@ -362,24 +357,6 @@ impl Tracker {
                 self.fresh[k] = Some(t);
             }
         }
-        if let Some(volts) = &frame.fsr {
-            let offsets = self.profile.as_ref().map(|p| p.fsr_offsets_us.clone());
-            self.lambda = volts
-                .iter()
-                .enumerate()
-                .map(|(i, &v)| match self.device.divider.conductance_us(v) {
-                    Reading::Conductance(g) => {
-                        let g0 = offsets
-                            .as_ref()
-                            .and_then(|o| o.get(i))
-                            .copied()
-                            .unwrap_or(0.0);
-                        (g - g0).max(0.0)
-                    }
-                    _ => 0.0,
-                })
-                .collect();
-        }
         self.last = Some((step, frame, output, pose));
     }
 
@@ -444,13 +421,15 @@ impl Tracker {
         let t = frame.t;
         let theta_b = o.theta_b.map(deg_from_rad).filter(|x| x.is_finite());
         let delta = o.delta.filter(|x| x.is_finite());
-        let th = self.device.thresholds;
-        let theta_fm = match (&self.profile, delta) {
-            (Some(p), Some(d)) => Some(deg_from_rad(p.posture_max.theta_fm(d, th.ft, th.fst))),
-            _ => None,
-        };
+        // θ_FM and λ as the controller used them; the posture whose band δ falls in, even
+        // while not driving (the mapping names one only when driving forward).
+        let theta_fm = o
+            .theta_fm
+            .filter(|_| delta.is_some())
+            .map(deg_from_rad)
+            .filter(|x| x.is_finite());
         let posture = match (&self.profile, delta) {
-            (Some(p), Some(d)) => Some(POSTURE_NAMES[band(d, &p.beta)]),
+            (Some(p), Some(d)) => Some(posture_name(weights(d, &p.beta).posture)),
             _ => None,
         };
         let ages = self.ages(t);
@@ -494,7 +473,7 @@ impl Tracker {
             w_v: o.w_v,
             w_w: o.w_w,
             contact: o.contact,
-            lambda: self.lambda.clone(),
+            lambda: o.lambda.to_vec(),
             silent,
             cue,
             drive_profile,
@@ -593,9 +572,15 @@ impl Tracker {
     }
 }
 
-/// Which β band `delta` falls in (0 = SC ... 4 = SCC).
-pub fn band(delta: f64, beta: &[f64; 4]) -> usize {
-    beta.iter().filter(|&&b| delta >= b).count()
+/// The short name of a posture, as the paper labels the β bands.
+fn posture_name(p: Posture) -> &'static str {
+    match p {
+        Posture::SpinClockwise => "SC",
+        Posture::TurnRight => "TR",
+        Posture::Forward => "BF",
+        Posture::TurnLeft => "TL",
+        Posture::SpinCounterClockwise => "SCC",
+    }
 }
 
 fn cue_view(o: &Output) -> Option<CueView> {
@@ -822,9 +807,10 @@ mod tests {
     #[test]
     fn bands_follow_beta() {
         let b = [-0.6, -0.2, 0.2, 0.6];
-        assert_eq!(band(-1.0, &b), 0);
-        assert_eq!(band(-0.2, &b), 2);
-        assert_eq!(band(0.0, &b), 2);
-        assert_eq!(band(0.7, &b), 4);
+        let name = |d| posture_name(weights(d, &b).posture);
+        assert_eq!(
+            [-1.0, -0.4, -0.2, 0.0, 0.4, 0.7].map(name),
+            ["SC", "TR", "BF", "BF", "TL", "SCC"]
+        );
     }
 }
