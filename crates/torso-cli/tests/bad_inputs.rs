@@ -439,7 +439,13 @@ fn table() -> Vec<Case> {
         case(
             &["run", "--foxglove", "localhost"],
             &[],
-            "--foxglove localhost: expected HOST:PORT, e.g. 127.0.0.1:8765",
+            "--foxglove localhost: expected an IP address and port, e.g. 127.0.0.1:8765 (port 0: any free port; host names are not looked up)",
+        ),
+        case(
+            // A documentation address (TEST-NET-1): never this machine's. Binding sends nothing.
+            &["run", "--foxglove", "192.0.2.1:8765"],
+            &[],
+            "--foxglove 192.0.2.1:8765: cannot serve there",
         ),
         case(
             &["config", "check", "t.toml"],

@@ -19,12 +19,6 @@ use std::time::Duration;
 /// A live view that could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum FoxgloveError {
-    /// The address is not `HOST:PORT`.
-    #[error("--foxglove {addr}: expected HOST:PORT, e.g. 127.0.0.1:8765")]
-    Address {
-        /// What was given.
-        addr: String,
-    },
     /// A channel could not be declared.
     #[error("--foxglove: channel {topic}: {message}")]
     Channel {
@@ -37,7 +31,7 @@ pub enum FoxgloveError {
     #[error("--foxglove {addr}: cannot serve there: {message}")]
     Start {
         /// The address.
-        addr: String,
+        addr: SocketAddr,
         /// What the SDK said.
         message: String,
     },
@@ -57,25 +51,15 @@ pub struct FoxgloveView {
     _ctx: Arc<Context>,
 }
 
-/// Splits `HOST:PORT` (port 0: any free port).
-fn host_port(addr: &str) -> Result<(String, u16), FoxgloveError> {
-    let bad = || FoxgloveError::Address {
-        addr: addr.to_string(),
-    };
-    let parsed: SocketAddr = addr.parse().map_err(|_| bad())?;
-    Ok((parsed.ip().to_string(), parsed.port()))
-}
-
 impl FoxgloveView {
-    /// Serves at `addr` the records arriving on `rx`; `config` and `start_ns` are the log's
-    /// (`/torso/config` and the wall-clock time of step time 0).
+    /// Serves at `addr` (port 0: any free port) the records arriving on `rx`; `config` and
+    /// `start_ns` are the log's (`/torso/config` and the wall-clock time of step time 0).
     pub fn start(
-        addr: &str,
+        addr: SocketAddr,
         rx: Receiver<Record>,
         config: &ConfigMsg,
         start_ns: u64,
     ) -> Result<FoxgloveView, FoxgloveError> {
-        let (host, port) = host_port(addr)?;
         let ctx = Context::new();
         let mut by_topic: BTreeMap<&'static str, Arc<RawChannel>> = BTreeMap::new();
         for c in channels() {
@@ -97,23 +81,14 @@ impl FoxgloveView {
         let server = WebSocketServer::new()
             .name(format!("torso {}", env!("CARGO_PKG_VERSION")))
             .context(&ctx)
-            .bind(host, port)
+            .bind(addr.ip().to_string(), addr.port())
             .start_blocking()
             .map_err(|e| FoxgloveError::Start {
-                addr: addr.to_string(),
+                addr,
                 message: e.to_string(),
             })?;
-        let bound = match addr.parse::<SocketAddr>() {
-            Ok(mut a) => {
-                a.set_port(server.port());
-                a
-            }
-            Err(_) => {
-                return Err(FoxgloveError::Address {
-                    addr: addr.to_string(),
-                });
-            }
-        };
+        let mut bound = addr;
+        bound.set_port(server.port());
         let sent = Arc::new(AtomicU64::new(0));
         let stop = Arc::new(AtomicBool::new(false));
         let (counter, stopped) = (sent.clone(), stop.clone());
@@ -205,22 +180,5 @@ impl Drop for FoxgloveView {
         if let Some(s) = self.server.take() {
             s.stop().wait_blocking();
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_bad_address_is_named() {
-        for a in ["localhost", "127.0.0.1", "127.0.0.1:x", ":8765"] {
-            let e = host_port(a).unwrap_err().to_string();
-            assert!(e.contains(a) && e.contains("HOST:PORT"), "{e}");
-        }
-        assert_eq!(
-            host_port("127.0.0.1:0").unwrap(),
-            ("127.0.0.1".to_string(), 0)
-        );
     }
 }

@@ -117,6 +117,7 @@ pub struct Live {
 }
 
 /// Queue of a live view (records): 2 s at 100 Hz with a few messages each.
+#[cfg(feature = "foxglove")]
 const VIEW_QUEUE: usize = 1000;
 
 #[cfg(feature = "foxglove")]
@@ -135,7 +136,8 @@ impl View for torso_runtime::live::foxglove::FoxgloveView {
 }
 
 #[cfg(feature = "foxglove")]
-fn foxglove(addr: &str, bus: &mut Bus, config: &ConfigMsg, start_ns: u64) -> Result<Box<dyn View>> {
+fn foxglove(at: &str, bus: &mut Bus, config: &ConfigMsg, start_ns: u64) -> Result<Box<dyn View>> {
+    let addr = listen_addr("--foxglove", at, 8765)?;
     let rx = bus.subscribe("foxglove", VIEW_QUEUE);
     let v = torso_runtime::live::foxglove::FoxgloveView::start(addr, rx, config, start_ns)?;
     eprintln!(
@@ -177,7 +179,7 @@ pub fn start(
             .push(foxglove(addr, &mut bus, config, start_unix_ns)?);
     }
     if let Some(at) = &a.display {
-        let addr = display_addr(at)?;
+        let addr = listen_addr("--display", at, 8080)?;
         let section = cfg.display.clone().unwrap_or_default();
         let d = Display::start(
             DisplayOptions {
@@ -212,9 +214,9 @@ pub fn start(
     })
 }
 
-/// `--display ADDR`: an IP address and a port (host names are not looked up: the display binds
-/// exactly where it is told).
-fn display_addr(at: &str) -> Result<SocketAddr> {
+/// The address of a server option (`--foxglove`, `--display`): an IP address and a port, port 0
+/// for any free one. Host names are not looked up: a server binds exactly where it is told.
+fn listen_addr(flag: &str, at: &str, example_port: u16) -> Result<SocketAddr> {
     if let Ok(a) = at.trim().parse::<SocketAddr>() {
         return Ok(a);
     }
@@ -222,7 +224,7 @@ fn display_addr(at: &str) -> Result<SocketAddr> {
         Ok(port) => format!(" (only this machine: 127.0.0.1:{port})"),
         Err(_) => " (port 0: any free port; host names are not looked up)".to_string(),
     };
-    bail!("--display {at}: expected an IP address and port, e.g. 127.0.0.1:8080{hint}")
+    bail!("{flag} {at}: expected an IP address and port, e.g. 127.0.0.1:{example_port}{hint}")
 }
 
 /// The display as a live view.
