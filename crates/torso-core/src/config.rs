@@ -617,6 +617,8 @@ pub struct SafetySection {
     pub imu_timeout_s: f64,
     pub fall_angle_deg: f64,
     pub fall_rate_deg_s: f64,
+    /// SAF-3: the bending rate is measured over at least this much arrival time (s).
+    pub fall_rate_window_s: f64,
     pub max_accel_mps2: f64,
     pub max_decel_mps2: f64,
     pub stop_decel_mps2: f64,
@@ -634,6 +636,7 @@ impl Default for SafetySection {
             imu_timeout_s: 0.10,
             fall_angle_deg: 60.0,
             fall_rate_deg_s: 200.0,
+            fall_rate_window_s: crate::rate::RATE_WINDOW_S,
             max_accel_mps2: 1.0,
             max_decel_mps2: 2.0,
             stop_decel_mps2: 1.5,
@@ -769,6 +772,8 @@ pub struct SafetyLimits {
     pub imu_timeout_s: f64,
     pub fall_angle_rad: f64,
     pub fall_rate_radps: f64,
+    /// The bending rate's shortest window (s).
+    pub fall_rate_window_s: f64,
     pub max_accel_mps2: f64,
     pub max_decel_mps2: f64,
     pub stop_decel_mps2: f64,
@@ -1179,6 +1184,15 @@ impl DeviceConfig {
             s.fall_angle_deg,
         )?;
         positive("safety.fall_rate_deg_s", s.fall_rate_deg_s)?;
+        check(
+            s.fall_rate_window_s.is_finite()
+                && (0.01..=0.05).contains(&s.fall_rate_window_s)
+                && s.fall_rate_window_s <= s.imu_timeout_s,
+            "safety.fall_rate_window_s",
+            "a time in [0.01, 0.05] s and no longer than safety.imu_timeout_s (one to five IMU \
+             samples at 100 Hz; a fall's onset is judged within two windows)",
+            s.fall_rate_window_s,
+        )?;
         // A standing rider: beyond about 0.3 g forward and 0.5 g braking they cannot hold on.
         check(
             s.max_accel_mps2.is_finite() && s.max_accel_mps2 > 0.0 && s.max_accel_mps2 <= 3.0,
@@ -1396,6 +1410,7 @@ impl DeviceConfig {
                 imu_timeout_s: s.imu_timeout_s,
                 fall_angle_rad: rad_from_deg(s.fall_angle_deg),
                 fall_rate_radps: rad_from_deg(s.fall_rate_deg_s),
+                fall_rate_window_s: s.fall_rate_window_s,
                 max_accel_mps2: s.max_accel_mps2,
                 max_decel_mps2: s.max_decel_mps2,
                 stop_decel_mps2: s.stop_decel_mps2,
@@ -1575,8 +1590,17 @@ mod tests {
     #[test]
     fn range_checks_name_their_keys() {
         type Case = (&'static str, fn(&mut DeviceConfig));
-        let cases: [Case; 8] = [
+        let cases: [Case; 11] = [
             ("mapping.parabola_ratio", |c| c.mapping.parabola_ratio = 1.5),
+            ("safety.fall_rate_window_s", |c| {
+                c.safety.fall_rate_window_s = 0.005
+            }),
+            ("safety.fall_rate_window_s", |c| {
+                c.safety.fall_rate_window_s = f64::NAN
+            }),
+            ("safety.fall_rate_window_s", |c| {
+                c.safety.fall_rate_window_s = 0.06
+            }),
             ("mapping.backward_weight", |c| {
                 c.mapping.backward_weight = 0.2
             }),

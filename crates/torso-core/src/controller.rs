@@ -26,15 +26,14 @@ use crate::fsr::{Reading, offset_corrected};
 use crate::gesture::{Gesture, GestureDetector};
 use crate::mapping::{MapOutput, Mapping};
 use crate::profile::{CalibrationSection, ProfileFile};
+use crate::rate::BendRate;
 use crate::shared_control::{Correction, Mode, Scan, SharedControl};
 use crate::smoothing::{OneEuro, Smoother, SmoothingMode};
 use crate::supervisor::{Conditions, Decision, Rule, State, Supervisor};
 use crate::timing::{StepClock, Tick};
 use crate::{Channels, MAX_FSRS, deg_from_rad};
 
-/// The bending rate (SAF-3) is measured over at least this much time (s): two bar samples at
-/// 100 Hz.
-pub const RATE_WINDOW_S: f64 = 0.02;
+pub use crate::rate::RATE_WINDOW_S;
 
 /// Offset tracking changes smaller than this (µS) on every channel are not made (and not
 /// reported): the offsets have already caught up.
@@ -293,8 +292,7 @@ pub struct Controller {
     base: Quat,
     base_at: Option<f64>,
     last_bad: LastBad,
-    theta_prev: Option<(f64, f64)>,
-    theta_rate: f64,
+    rate: BendRate,
     reset_prev: bool,
     euro_theta: OneEuro,
     euro_delta: OneEuro,
@@ -451,8 +449,7 @@ impl Controller {
             base: Quat::IDENTITY,
             base_at: None,
             last_bad: LastBad::default(),
-            theta_prev: None,
-            theta_rate: 0.0,
+            rate: BendRate::new(),
             reset_prev: false,
             dead_zone_since: None,
             drive_profile: 0,
@@ -679,6 +676,9 @@ impl Controller {
         if let Some(q) = inp.bar {
             self.last_bad.bar = !plausible_quat(q);
             if !self.last_bad.bar {
+                if let Some(at) = self.bar_at {
+                    self.rate.arrived(now - at, now, lim.imu_timeout_s);
+                }
                 self.bar = q;
                 self.bar_at = Some(now);
                 fresh_imu = true;
@@ -688,6 +688,9 @@ impl Controller {
         if let Some(q) = inp.base {
             self.last_bad.base = !plausible_quat(q);
             if !self.last_bad.base {
+                if let Some(at) = self.base_at {
+                    self.rate.arrived(now - at, now, lim.imu_timeout_s);
+                }
                 self.base = q;
                 self.base_at = Some(now);
                 fresh_imu = true;
@@ -722,21 +725,16 @@ impl Controller {
         let theta_b = raw.map(|r| r - offset_rad);
         // The bending rate is measured between bar (torso) samples: the base may report in
         // other rows, and counting those as updates would divide a bar step by half its period.
-        // It is taken over at least RATE_WINDOW_S of arrival time, so samples that arrive in a
-        // burst (Bluetooth) are not divided by their tiny arrival gaps.
+        // It is taken over at least `fall_rate_window_s` of arrival time, so samples that arrive in a
+        // burst (Bluetooth) are not divided by their tiny arrival gaps, and after a link gap
+        // from the last sample before it ([`crate::rate`]).
         if fresh_bar && let Some(th) = raw {
-            match self.theta_prev {
-                None => self.theta_prev = Some((th, now)),
-                Some((prev, at)) if now - at >= RATE_WINDOW_S => {
-                    self.theta_rate = (th - prev) / (now - at);
-                    self.theta_prev = Some((th, now));
-                }
-                Some(_) => {}
-            }
+            self.rate.sample(th, now, lim.fall_rate_window_s);
         }
+        let theta_rate = self.rate.rate();
         let fall = theta_b.is_some_and(|th| libm::fabs(th) > lim.fall_angle_rad)
-            || libm::fabs(self.theta_rate) > lim.fall_rate_radps
-            || !self.theta_rate.is_finite();
+            || libm::fabs(theta_rate) > lim.fall_rate_radps
+            || !theta_rate.is_finite();
         Bending { raw, theta_b, fall }
     }
 
@@ -1134,7 +1132,7 @@ impl Controller {
             v_smooth: mapped.smooth.0,
             w_smooth: mapped.smooth.1,
             theta_b: bending.theta_b,
-            theta_rate: self.theta_rate,
+            theta_rate: self.rate.rate(),
             delta: m.delta,
             p: m.p,
             w_v: m.w_v,

@@ -49,6 +49,7 @@ pub mod magnitude;
 pub mod mapping;
 pub mod posture;
 pub mod profile;
+pub mod rate;
 pub mod shared_control;
 pub mod smoothing;
 pub mod supervisor;

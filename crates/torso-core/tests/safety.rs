@@ -148,6 +148,33 @@ fn saf_3_fall_rate_is_an_emergency_stop() {
 }
 
 #[test]
+fn saf_3_fall_rate_is_caught_over_the_longest_rate_window() {
+    // `fall_rate_window_s` at its largest (0.05 s): a bend at 300 °/s from rest in the dead
+    // zone is judged within two windows (the first may begin before the fall), and the rate
+    // rule stops it long before the fall angle (60°).
+    let mut cfg = torso_core::config::DeviceConfig::default();
+    cfg.safety.fall_rate_window_s = 0.05;
+    let profile = torso_core::profile::ProfileFile::neutral(5);
+    let mut rig = Rig::with_device(cfg.validate().unwrap(), Some(&profile));
+    rig.arm();
+    let mut theta = 0.0;
+    let mut caught = None;
+    for k in 1..=30 {
+        theta += 3.0;
+        let mut f = Frame::new(theta, FORWARD);
+        f.jump = true;
+        let o = rig.step(&f);
+        if o.state == State::Estop {
+            caught = Some((k, o.rule));
+            break;
+        }
+    }
+    let (k, rule) = caught.expect("caught");
+    assert_eq!(rule, Some(Rule::Saf3));
+    assert!(k <= 12, "caught at step {k}, {theta}°");
+}
+
+#[test]
 fn saf_4_imu_stream_stops() {
     let mut rig = Rig::calibrated();
     let o = rig.drive(30.0, FORWARD);
@@ -575,6 +602,58 @@ fn saf_3_interleaved_imu_rows_do_not_double_the_bending_rate() {
     }
 }
 
+/// Bends at `rate_deg_s` (one bar sample per 10 ms step, taken at the step), with a 60 ms
+/// Bluetooth gap after sample 10: at the gap's end the loop takes the oldest held sample (taken
+/// at step 11), the newest one a step later, and on time again from then on. Returns the
+/// outputs from the gap's end on, with the step number each belongs to.
+fn ride_through_a_gap(rate_deg_s: f64) -> Vec<(usize, torso_core::controller::Output)> {
+    let mut rig = Rig::calibrated();
+    rig.arm();
+    let theta = |k: usize| rate_deg_s * 0.01 * k as f64;
+    let mut out = Vec::new();
+    for k in 1..=30 {
+        let taken = match k {
+            11..=15 => None,
+            16 => Some(11),
+            _ => Some(k),
+        };
+        let mut f = Frame::new(taken.map_or(0.0, theta), FORWARD);
+        f.jump = true;
+        f.bar = taken.is_some();
+        let o = rig.step(&f);
+        if k >= 16 {
+            out.push((k, o));
+        }
+    }
+    out
+}
+
+#[test]
+fn saf_3_held_samples_taken_a_step_apart_after_a_gap_are_not_a_fall() {
+    // 120 °/s, well below the 200 °/s fall rate: measured from the late sample a 20 ms window
+    // spans 70 ms of bending (420 °/s).
+    for (k, o) in ride_through_a_gap(120.0) {
+        assert_ne!(o.state, State::Estop, "step {k}");
+        assert!(
+            o.theta_rate.to_degrees() <= 120.0 + 1e-6,
+            "step {k}: {} °/s",
+            o.theta_rate.to_degrees()
+        );
+    }
+}
+
+#[test]
+fn saf_3_a_fall_through_a_gap_is_caught_on_the_first_sample_on_time() {
+    // 400 °/s from the start: the old sample at the gap's end understates it, the newest one a
+    // step later does not.
+    let out = ride_through_a_gap(400.0);
+    let (k, _) = out
+        .iter()
+        .find(|(_, o)| o.state == State::Estop)
+        .expect("the fall is caught");
+    assert!(*k <= 17, "caught at step {k}");
+}
+
 #[test]
 fn saf_3_a_burst_of_late_imu_samples_is_not_a_fall() {
     // Bending at 50°/s, the bar IMU stalls for 100 ms, then its five late samples arrive 1 ms
@@ -600,8 +679,10 @@ fn saf_3_a_burst_of_late_imu_samples_is_not_a_fall() {
         let o = step(&mut rig, 0.001, true, 0.5);
         assert_ne!(o.state, State::Estop, "rate {}", o.theta_rate.to_degrees());
     }
-    // A real fall (1000°/s sustained over 20 ms) is still caught.
-    let o = step(&mut rig, 0.01, true, 10.0);
-    let o2 = step(&mut rig, 0.01, true, 10.0);
-    assert!(o.state == State::Estop || o2.state == State::Estop);
+    // A real fall (1000°/s) is still caught within 30 ms. Right after a gap the rate is
+    // measured from the last sample before it (the samples may be late, rate.rs), so the 100 ms
+    // of slow bending in that span dilute the first 20 ms of the fall (180°/s); the third step
+    // reads 240°/s.
+    let caught = (0..3).any(|_| step(&mut rig, 0.01, true, 10.0).state == State::Estop);
+    assert!(caught);
 }

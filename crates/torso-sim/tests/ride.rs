@@ -194,29 +194,71 @@ fn a_fall_is_the_trunk_s_not_the_fall_rule_s() {
     );
 }
 
+/// `examples/worlds/quick-trunk-gaps.toml`: a 50 ms trunk up to 150 °/s, link gaps of 50–60 ms
+/// every 2 s (the README's rerun of the rate-window measurements uses the same file).
+fn quick_trunk_gaps() -> World {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/worlds/quick-trunk-gaps.toml"
+    );
+    let text = std::fs::read_to_string(path).expect("the example world");
+    let w = World::from_toml(&text).expect("a valid world");
+    assert_eq!(w.torso_rider.max_lean_rate_deg_s, 150.0);
+    w
+}
+
 #[test]
-fn a_burst_after_a_link_gap_trips_saf_3_without_a_fall() {
-    // A quick trunk (lag 0.05 s, up to 150 °/s: below the 200 °/s fall rate) and link gaps
-    // of 50–60 ms every 2 s: the samples held in a gap arrive in a burst, and the controller
-    // divides up to 60 ms of bending by the 20 ms of its rate window (RATE_WINDOW_S): SAF-3
-    // fires on a bend no faster than the rider's. That is a trip, not a fall: the rider resets
-    // and finishes.
-    let mut w = World::default();
-    w.imu.gap_every_s = 2.0;
-    w.imu.gap_max_s = 0.06;
-    w.torso_rider.trunk_tau_s = 0.05;
-    w.torso_rider.max_lean_rate_deg_s = 150.0;
+fn saf_3_held_imu_samples_after_link_gaps_are_not_falls() {
+    // A quick trunk (lag 0.05 s, up to 150 °/s: below the 200 °/s fall rate) over a link that
+    // goes silent for 50–60 ms every 2 s: the held samples arrive at the gap's end, spread over
+    // the jitter, and the loop takes the newest each step. Measured from an old one, a 20 ms
+    // window of arrival time spans up to the gap of bending (before torso_core::rate, seed 1's
+    // first rider tripped SAF-3 on the stop task, and two of its first ten on the path task).
+    let w = quick_trunk_gaps();
     let d = device();
-    let s = run(&w, &d, &spec(&w, 1, 0, Interface::Torso, Task::Stop), None);
-    assert!(s.saf3_trips >= 1, "{:?}", s.safety_stops);
-    assert_eq!(s.falls, 0);
-    assert!(s.abandoned.is_none(), "{:?}", s.abandoned);
-    let true_rate = s
-        .rows
-        .windows(2)
-        .map(|r| ((r[1].theta_true_deg - r[0].theta_true_deg) / (r[1].t - r[0].t)).abs())
-        .fold(0.0, f64::max);
-    assert!(true_rate < 200.0, "{true_rate} °/s");
+    let mut true_rate: f64 = 0.0;
+    for (rider, task) in (0..10).map(|r| (r, Task::Path)).chain([(0, Task::Stop)]) {
+        let s = run(&w, &d, &spec(&w, 1, rider, Interface::Torso, task), None);
+        assert_eq!(
+            (s.saf3_trips, s.falls),
+            (0, 0),
+            "rider {rider}: {:?}",
+            s.safety_stops
+        );
+        assert!(s.abandoned.is_none(), "rider {rider}: {:?}", s.abandoned);
+        true_rate = s
+            .rows
+            .windows(2)
+            .map(|r| ((r[1].theta_true_deg - r[0].theta_true_deg) / (r[1].t - r[0].t)).abs())
+            .fold(true_rate, f64::max);
+    }
+    // The riders do lean fast (so the test can fail), and never as fast as a fall.
+    assert!(true_rate > 100.0 && true_rate < 200.0, "{true_rate} °/s");
+}
+
+#[test]
+fn saf_3_a_longer_rate_window_reads_a_jittery_link_without_false_trips() {
+    // The same quick trunk over the default link's 15 ms of jitter: over a 20 ms window a late
+    // sample as the anchor and an on-time one at the end read up to 1.75× the true rate (seed
+    // 1's stop task: two trips in ten riders at the default 0.02 s). Over 40 ms, at most 1.375×.
+    let w = quick_trunk_gaps();
+    let mut cfg = DeviceConfig::default();
+    cfg.safety.fall_rate_window_s = 0.04;
+    let d = cfg.validate().expect("a 40 ms window is valid");
+    for rider in 0..10 {
+        let s = run(
+            &w,
+            &d,
+            &spec(&w, 1, rider, Interface::Torso, Task::Stop),
+            None,
+        );
+        assert_eq!(
+            (s.saf3_trips, s.falls),
+            (0, 0),
+            "rider {rider}: {:?}",
+            s.safety_stops
+        );
+    }
 }
 
 #[test]

@@ -158,12 +158,13 @@ pub fn run(cmd: ConfigCmd) -> Result<()> {
             }
             let s = &d.safety;
             println!(
-                "  safety: arm after {} s in the dead zone; stale FSR {} s, IMU {} s; fall at {:.0} deg or {:.0} deg/s",
+                "  safety: arm after {} s in the dead zone; stale FSR {} s, IMU {} s; fall at {:.0} deg or {:.0} deg/s (over {} s)",
                 s.arm_time_s,
                 s.fsr_timeout_s,
                 s.imu_timeout_s,
                 deg(s.fall_angle_rad),
-                deg(s.fall_rate_radps)
+                deg(s.fall_rate_radps),
+                s.fall_rate_window_s
             );
             println!(
                 "  limits: accel {} m/s^2, decel {} m/s^2, controlled stop {} m/s^2, angular {} rad/s^2; overrun above {} s at {} Hz",
