@@ -24,7 +24,8 @@
 //! (SAF-4) and stops the device anyway.
 //!
 //! What it costs: for up to a gap's length after a gap, the rate is averaged over the gap and
-//! the hold (at most twice the input timeout plus a window), so a fall that begins in a gap is
+//! the hold (the anchor is held at most twice the input timeout, then moves on the next
+//! sample a window later, even on a link that keeps stalling), so a fall that begins in a gap is
 //! judged on its mean rate since the gap began; the fall angle (SAF-3's other half) is judged
 //! on every sample as before.
 
@@ -66,7 +67,9 @@ impl BendRate {
 
     /// A sample of one IMU arrived at `now`, `silence` seconds after that IMU's previous one.
     /// A silence longer than [`GAP_S`] holds the anchor for as long again (at most
-    /// `max_hold_s`), from `now`.
+    /// `max_hold_s`), from `now`; gaps in a row hold it for at most `2 · max_hold_s` from the
+    /// time it arrived (a link that keeps stalling must not freeze the anchor, and the rate with
+    /// it, for good).
     pub fn arrived(&mut self, silence: f64, now: f64, max_hold_s: f64) {
         if silence > GAP_S {
             let hold = if silence < max_hold_s {
@@ -74,8 +77,14 @@ impl BendRate {
             } else {
                 max_hold_s
             };
-            if now + hold > self.hold_until {
-                self.hold_until = now + hold;
+            let mut until = now + hold;
+            if let Some((_, at)) = self.anchor
+                && until > at + 2.0 * max_hold_s
+            {
+                until = at + 2.0 * max_hold_s;
+            }
+            if until > self.hold_until {
+                self.hold_until = until;
             }
         }
     }
@@ -136,6 +145,22 @@ mod tests {
         r.sample(0.14, 0.14, W);
         let after = r.sample(0.16, 0.16, W);
         assert!((after - 1.0).abs() < 1e-9, "{after}");
+    }
+
+    #[test]
+    fn a_link_that_keeps_stalling_does_not_freeze_the_anchor() {
+        // A sample every 40 ms (each after a "gap"), the bend at 1 rad/s, then at 4 rad/s from
+        // t = 1 s: within two holds and a window of the change, the rate reads the new one.
+        let mut r = BendRate::new();
+        let mut theta = 0.0;
+        let mut read_at_2s = 0.0;
+        for k in 1..=50 {
+            let t = 0.04 * k as f64;
+            theta += if t <= 1.0 { 0.04 } else { 0.16 };
+            r.arrived(0.04, t, 0.1);
+            read_at_2s = r.sample(theta, t, W);
+        }
+        assert!((read_at_2s - 4.0).abs() < 1e-6, "{read_at_2s}");
     }
 
     #[test]
