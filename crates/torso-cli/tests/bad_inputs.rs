@@ -520,6 +520,16 @@ fn table() -> Vec<Case> {
             "the argument '--replicates <K>' cannot be used with '--compare <COMPARE>'",
         ),
         case(
+            &["ride", "--campaign", "faults", "--faults", "imu-silent,bogus", "--out", "c"],
+            &[],
+            "--faults: `bogus` is not a fault class; expected some of imu-silent, imu-frozen",
+        ),
+        case(
+            &["ride", "--steps", "1000"],
+            &[],
+            "the following required arguments were not provided",
+        ),
+        case(
             &["run", "--rider", "alice"],
             &[],
             "--rider names the rider in a saved profile: give --save-profile FILE too",

@@ -22,6 +22,7 @@
 //! Kept apart from the coupling study (`crate::model` and friends), which it does not use
 //! beyond the Appendix's upper-body mass and height.
 
+pub mod campaign;
 pub mod chain;
 pub mod course;
 pub mod delay;

@@ -5,6 +5,7 @@
 //! module parses the arguments, shows the progress, writes the recordings, the runs file for
 //! `torso eval runs`, the metrics table and the figures, and prints the results.
 
+mod campaign;
 mod figures;
 mod files;
 mod replicates;
@@ -125,6 +126,32 @@ pub struct RideArgs {
     /// Figure format.
     #[arg(long, value_enum, default_value_t = FigureFormat::Svg)]
     figures: FigureFormat,
+    /// Run a fault campaign instead of the experiment: torso sessions with faults injected at
+    /// random, every control step checked by an oracle apart from the supervisor
+    /// (campaign.json; exits with an error on a violation).
+    #[arg(long, value_enum,
+          conflicts_with_all = ["compare", "replicates", "profile", "riders", "interface", "task"])]
+    campaign: Option<CampaignArg>,
+    /// Control steps the campaign checks in all.
+    #[arg(long, default_value_t = 100_000_000, requires = "campaign",
+          value_parser = clap::value_parser!(u64).range(1..))]
+    steps: u64,
+    /// The campaign's fault classes, comma-separated (all when omitted), of: imu-silent,
+    /// imu-frozen, imu-non-finite, imu-bias-jump, imu-implausible, imu-burst, fsr-open,
+    /// fsr-shorted, fsr-stuck, fsr-drift, adc-stalled, loop-stall, estop, heartbeat-lost,
+    /// rider-falls, rider-lets-go, random-button.
+    #[arg(long, value_name = "LIST", requires = "campaign")]
+    faults: Option<String>,
+    /// Threads for the campaign (the machine's cores when omitted; the report is the same).
+    #[arg(long, requires = "campaign", value_parser = clap::value_parser!(u64).range(1..=256))]
+    threads: Option<u64>,
+}
+
+/// What `--campaign` runs.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CampaignArg {
+    /// Faults from the catalogue, one at a time and in pairs.
+    Faults,
 }
 
 /// Figure file format.
@@ -304,6 +331,9 @@ pub fn run(a: RideArgs) -> Result<()> {
     if let (Some(p), Some(path)) = (&profile, &a.profile) {
         p.validate(&cfg.device)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+    if a.campaign.is_some() {
+        return campaign::run(&a, &world, &cfg.device);
     }
     if let Some(k) = a.replicates {
         return replicates::run(&a, k, &world, &cfg.device, profile.as_ref());

@@ -1,0 +1,407 @@
+//! Fault campaigns in the closed loop (`torso ride --campaign faults`): torso sessions on the
+//! paper's tasks, each with a fault (or two) from the [`catalogue`] injected at a random time,
+//! and every control step checked by an [`oracle`] written apart from the supervisor.
+//!
+//! The faults go in where the device's runtime hands the controller its inputs: a
+//! [`Brain`] wraps the same `Controller::step`, changes the step's `Inputs` as the fault says
+//! (a silent IMU, a shorted FSR, a stalled loop that does not step at all, …) and hands the
+//! command back to the ride. A fall is the world's (`faults.fall_at_s`): the simulated trunk
+//! falls. Sessions are drawn from the seed alone and run in fixed batches, so the report is the
+//! same whatever the thread count.
+//!
+//! ```
+//! use torso_core::config::DeviceConfig;
+//! use torso_sim::ride::World;
+//! use torso_sim::ride::campaign::{CampaignSpec, FaultClass, run_campaign};
+//!
+//! let device = DeviceConfig::default().validate().unwrap();
+//! let spec = CampaignSpec {
+//!     steps: 20_000,
+//!     seed: 3,
+//!     classes: vec![FaultClass::Estop],
+//!     ..CampaignSpec::default()
+//! };
+//! let report = run_campaign(&World::default(), &device, &spec, None, &|_| {});
+//! assert!(report.steps >= 20_000);
+//! assert_eq!(report.violations.len(), 0);
+//! ```
+
+pub mod catalogue;
+pub mod oracle;
+pub mod report;
+
+pub use catalogue::{Expect, Fault, FaultClass};
+pub use oracle::{Oracle, Violation};
+pub use report::{CampaignReport, ClassReport};
+
+use super::rng::Rng;
+use super::session::{Brain, SessionSpec, Task, run_with};
+use super::{Interface, Traits, World};
+use catalogue::{Memory, Sensed, apply, stalls};
+use rayon::prelude::*;
+use torso_core::config::Device;
+use torso_core::controller::{Controller, Inputs, Output};
+use torso_core::profile::ProfileFile;
+use torso_core::supervisor::State;
+
+/// Sessions run per batch (fixed, so the sessions drawn do not depend on the threads).
+pub const BATCH: usize = 8;
+
+/// Onsets while driving are drawn in `[DRIVE_FROM_S, DRIVE_TO_S)` (s; measured: the default
+/// riders start driving 42–44 s into a session, after calibrating and arming).
+pub const DRIVE_FROM_S: f64 = 42.0;
+/// See [`DRIVE_FROM_S`].
+pub const DRIVE_TO_S: f64 = 70.0;
+
+/// Riders the sessions are drawn from (`Traits::draw` with the campaign's seed).
+pub const RIDERS: usize = 40;
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampaignSpec {
+    /// Control steps to check in all (the campaign stops after the batch that reaches it).
+    pub steps: u64,
+    /// The seed: sessions, riders, faults and noise derive from it.
+    pub seed: u64,
+    /// The fault classes drawn from (uniformly).
+    pub classes: Vec<FaultClass>,
+    /// Every third session has two faults instead of one.
+    pub pairs: bool,
+    /// A mutation of the controller for testing the oracle: `None` for the real one.
+    pub mutation: Option<Mutation>,
+}
+
+impl Default for CampaignSpec {
+    fn default() -> Self {
+        CampaignSpec {
+            steps: 100_000_000,
+            seed: 1,
+            classes: FaultClass::ALL.to_vec(),
+            pairs: true,
+            mutation: None,
+        }
+    }
+}
+
+/// A broken controller, to show the oracle catches what the rules are there for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mutation {
+    /// The controller never sees the faults (its rules are as good as switched off): the
+    /// oracle still judges the faulted inputs.
+    Blind,
+    /// The command is scaled by 1.5 after the supervisor (the limits switched off).
+    Unlimited,
+}
+
+/// One session's faults and what came of them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultOutcome {
+    /// The fault.
+    pub fault: Fault,
+    /// Its onset came before the session ended.
+    pub injected: bool,
+    /// The controller went to a stop (stopping, fault, e-stop) while it was on or, for a
+    /// fault that must stop the device, after it was seen; for a lost contact, it reported
+    /// no contact (SAF-6 zeroes the command without a state of its own).
+    pub detected: bool,
+    /// From the fault being seen in the inputs to its detection (s).
+    pub latency_s: Option<f64>,
+    /// Distance the device moved from detection to standstill (m).
+    pub stop_distance_m: Option<f64>,
+}
+
+/// One session of a campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionOutcome {
+    /// Its index in the campaign.
+    pub index: usize,
+    /// Control steps checked.
+    pub steps: u64,
+    /// Its faults.
+    pub faults: Vec<FaultOutcome>,
+    /// What the oracle found.
+    pub violations: Vec<(usize, Violation)>,
+}
+
+/// Progress after each batch: steps checked, faults injected, violations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Tally {
+    /// Control steps checked so far.
+    pub steps: u64,
+    /// Faults injected so far.
+    pub injected: u64,
+    /// Violations so far.
+    pub violations: u64,
+}
+
+/// The draw of session `index`: its rider, task and faults.
+pub fn draw_session(
+    world: &World,
+    device: &Device,
+    spec: &CampaignSpec,
+    index: usize,
+) -> (SessionSpec, Vec<Fault>) {
+    let mut rng = Rng::new(spec.seed, &["campaign", &index.to_string()]);
+    let rider = (rng.uniform() * RIDERS as f64) as usize % RIDERS;
+    let task = [Task::Path, Task::Transfer, Task::Stop][(rng.uniform() * 3.0) as usize % 3];
+    let n = if spec.pairs && index % 3 == 2 { 2 } else { 1 };
+    let classes = if spec.classes.is_empty() {
+        FaultClass::ALL.to_vec()
+    } else {
+        spec.classes.clone()
+    };
+    let faults = (0..n)
+        .map(|_| {
+            let c = classes[(rng.uniform() * classes.len() as f64) as usize % classes.len()];
+            // Most onsets while the rider drives (the riders calibrate for the first 40 s or
+            // so and the stop task ends near 70 s), some during calibration and arming.
+            let (from, to) = if rng.chance(0.8) {
+                (DRIVE_FROM_S, DRIVE_TO_S)
+            } else {
+                (2.0, DRIVE_FROM_S)
+            };
+            Fault::draw(c, from, to, device.fsr_count(), &mut rng)
+        })
+        .collect();
+    let session = SessionSpec {
+        traits: Traits::draw(world, spec.seed, rider),
+        interface: Interface::Torso,
+        task,
+        seed: super::rng::derive(spec.seed, &["campaign-session", &index.to_string()]),
+    };
+    (session, faults)
+}
+
+/// The controller with the faults between it and the ride, and the oracle watching.
+struct Faulty<'a> {
+    ctl: Controller,
+    device: &'a Device,
+    faults: Vec<(Fault, catalogue::Expect)>,
+    memory: Vec<Memory>,
+    seen: Vec<Option<f64>>,
+    detected: Vec<Option<f64>>,
+    distance: Vec<(f64, bool)>,
+    oracle: Oracle,
+    violations: Vec<(usize, Violation)>,
+    last: Option<Output>,
+    mutation: Option<Mutation>,
+    pose_v: f64,
+    last_t: f64,
+}
+
+impl Faulty<'_> {
+    fn stop_state(o: &Output) -> bool {
+        matches!(o.state, State::Stopping | State::Fault | State::Estop)
+    }
+}
+
+impl Brain for Faulty<'_> {
+    fn step(&mut self, inputs: &Inputs, t: f64) -> Output {
+        let dt = t - self.last_t;
+        self.last_t = t;
+        // Distance from detection to standstill (the device's own odometry).
+        for (detected, (moved, still)) in self.detected.iter().zip(&mut self.distance) {
+            if detected.is_some() && !*still {
+                *moved += self.pose_v.abs() * dt;
+                *still = self.pose_v.abs() < 0.01;
+            }
+        }
+        if self.faults.iter().any(|(f, _)| stalls(f, t))
+            && let Some(last) = &self.last
+        {
+            // The loop does not run: the drive keeps the last command it was sent.
+            self.oracle.skipped();
+            return last.clone();
+        }
+        let clean = Sensed {
+            volts: inputs.fsr_volts.map(<[f64]>::to_vec),
+            bar: inputs.bar,
+            base: inputs.base,
+            button: inputs.button,
+            estop: inputs.estop,
+            reset: inputs.reset,
+            remote_link: inputs.remote_link,
+        };
+        let mut s = clean.clone();
+        for (i, (f, expect)) in self.faults.iter().enumerate() {
+            apply(f, &mut self.memory[i], t, self.device, &mut s);
+            if self.seen[i].is_none() && visible(f, t, &s) {
+                self.seen[i] = Some(t);
+                self.oracle.seen(i, *expect, t);
+            }
+        }
+        let given = if self.mutation == Some(Mutation::Blind) {
+            &clean
+        } else {
+            &s
+        };
+        let inp = Inputs {
+            fsr_volts: given.volts.as_deref(),
+            bar: given.bar,
+            base: given.base,
+            button: given.button,
+            estop: given.estop,
+            reset: given.reset,
+            remote_link: given.remote_link,
+            ..*inputs
+        };
+        let mut o = self.ctl.step(&inp, t);
+        if self.mutation == Some(Mutation::Unlimited) {
+            o.v *= 1.5;
+            o.w *= 1.5;
+        }
+        for (i, (f, expect)) in self.faults.iter().enumerate() {
+            let Some(seen) = self.seen[i] else { continue };
+            if self.detected[i].is_some() {
+                continue;
+            }
+            let lets_go = f.class == FaultClass::RiderLetsGo;
+            let stop = if lets_go {
+                // SAF-6 is no state: the controller reports the contact gone.
+                o.delta.is_none()
+            } else {
+                Faulty::stop_state(&o)
+            };
+            let watching = f.on(t) || !matches!(expect, catalogue::Expect::Limits) && !lets_go;
+            if stop && watching {
+                self.detected[i] = Some(t - seen);
+                self.distance[i] = (0.0, self.pose_v.abs() < 0.01);
+            }
+        }
+        for v in self.oracle.check(t, s.reset, (o.v, o.w), &self.faults) {
+            let i = v
+                .fault
+                .as_ref()
+                .and_then(|n| self.faults.iter().position(|(f, _)| f.class.name() == n))
+                .unwrap_or(usize::MAX);
+            self.violations.push((i, v));
+        }
+        self.last = Some(o.clone());
+        o
+    }
+    fn profile(&self) -> Option<ProfileFile> {
+        self.ctl.profile()
+    }
+    fn pose(&mut self, pose: [f64; 5]) {
+        self.pose_v = pose[3];
+    }
+}
+
+/// Whether the fault shows in this step's inputs (when the rules' clocks start).
+fn visible(f: &Fault, t: f64, s: &Sensed) -> bool {
+    use catalogue::Which;
+    match f.class {
+        FaultClass::ImuNonFinite | FaultClass::ImuImplausible => {
+            f.on(t)
+                && match f.imu {
+                    Which::Bar => s.bar.is_some(),
+                    Which::Base => s.base.is_some(),
+                }
+        }
+        FaultClass::LoopStall => t >= f.end_s,
+        FaultClass::FsrShorted | FaultClass::RiderLetsGo => f.on(t) && s.volts.is_some(),
+        _ => f.on(t),
+    }
+}
+
+/// Runs session `index` of the campaign.
+pub fn run_session(
+    world: &World,
+    device: &Device,
+    spec: &CampaignSpec,
+    index: usize,
+) -> SessionOutcome {
+    let (session, faults) = draw_session(world, device, spec, index);
+    let mut w = world.clone();
+    if let Some(f) = faults.iter().find(|f| f.class == FaultClass::RiderFalls) {
+        w.faults.fall_at_s = Some(f.onset_s);
+    }
+    let n = faults.len();
+    let Ok(ctl) = Controller::new(device.clone(), None) else {
+        return SessionOutcome {
+            index,
+            steps: 0,
+            faults: Vec::new(),
+            violations: Vec::new(),
+        };
+    };
+    let mut brain = Faulty {
+        ctl,
+        device,
+        faults: faults
+            .iter()
+            .map(|f| (f.clone(), f.class.expect(device)))
+            .collect(),
+        memory: vec![Memory::default(); n],
+        seen: vec![None; n],
+        detected: vec![None; n],
+        distance: vec![(0.0, false); n],
+        oracle: Oracle::new(device, n),
+        violations: Vec::new(),
+        last: None,
+        mutation: spec.mutation,
+        pose_v: 0.0,
+        last_t: 0.0,
+    };
+    let ride = run_with(&w, device, &session, None, Some(&mut brain));
+    let end = ride.rows.last().map_or(0.0, |r| r.t);
+    let outcomes = faults
+        .into_iter()
+        .enumerate()
+        .map(|(i, fault)| {
+            let injected = brain.seen[i].is_some() || fault.onset_s <= end;
+            let latency_s = brain.detected[i];
+            FaultOutcome {
+                injected,
+                detected: latency_s.is_some(),
+                latency_s,
+                stop_distance_m: brain.distance[i].1.then_some(brain.distance[i].0),
+                fault,
+            }
+        })
+        .collect();
+    SessionOutcome {
+        index,
+        steps: brain.oracle.checked,
+        faults: outcomes,
+        violations: brain.violations,
+    }
+}
+
+/// Runs the campaign: batches of [`BATCH`] sessions (in parallel on `threads`, or rayon's
+/// default) until `spec.steps` control steps are checked; `progress` hears after each batch.
+pub fn run_campaign(
+    world: &World,
+    device: &Device,
+    spec: &CampaignSpec,
+    threads: Option<usize>,
+    progress: &(dyn Fn(Tally) + Sync),
+) -> CampaignReport {
+    let go = || {
+        let mut sessions: Vec<SessionOutcome> = Vec::new();
+        let mut tally = Tally::default();
+        while tally.steps < spec.steps {
+            let first = sessions.len();
+            let batch: Vec<SessionOutcome> = (first..first + BATCH)
+                .into_par_iter()
+                .map(|i| run_session(world, device, spec, i))
+                .collect();
+            for s in &batch {
+                tally.steps += s.steps;
+                tally.injected += s.faults.iter().filter(|f| f.injected).count() as u64;
+                tally.violations += s.violations.len() as u64;
+            }
+            let stuck = batch.iter().all(|s| s.steps == 0);
+            sessions.extend(batch);
+            progress(tally);
+            if stuck {
+                break;
+            }
+        }
+        CampaignReport::from_sessions(spec, &sessions)
+    };
+    match threads.and_then(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().ok()) {
+        Some(pool) => pool.install(go),
+        None => go(),
+    }
+}

@@ -1,0 +1,77 @@
+//! Fault campaigns in the closed loop: a short campaign (10⁶ control steps, the CI's) finds no
+//! violation and injects and detects every fault class; the oracle catches a controller whose
+//! rules are switched off; the report does not depend on the thread count.
+
+use torso_core::config::{Device, DeviceConfig};
+use torso_sim::ride::World;
+use torso_sim::ride::campaign::{CampaignReport, CampaignSpec, FaultClass, Mutation, run_campaign};
+
+fn device() -> Device {
+    DeviceConfig::default().validate().expect("default device")
+}
+
+fn campaign(
+    steps: u64,
+    seed: u64,
+    mutation: Option<Mutation>,
+    threads: Option<usize>,
+) -> CampaignReport {
+    let spec = CampaignSpec {
+        steps,
+        seed,
+        mutation,
+        ..CampaignSpec::default()
+    };
+    run_campaign(&World::default(), &device(), &spec, threads, &|_| {})
+}
+
+#[test]
+fn a_million_steps_of_faults_break_no_invariant_and_every_class_is_seen() {
+    let r = campaign(1_000_000, 1, None, None);
+    eprintln!("{}", r.table());
+    assert!(r.steps >= 1_000_000);
+    assert_eq!(
+        r.violation_count,
+        0,
+        "{:#?}",
+        &r.violations[..r.violations.len().min(5)]
+    );
+    for c in FaultClass::ALL {
+        let row = &r.classes[c.name()];
+        assert!(row.injected > 0, "{} never injected", c.name());
+        if c.must_stop() {
+            assert_eq!(row.detected, row.injected, "{}: {row:?}", c.name());
+        }
+    }
+}
+
+#[test]
+fn a_controller_that_never_sees_the_faults_breaks_the_invariants() {
+    // The rules as good as switched off: every fault that must stop the device goes unseen by
+    // the controller, and the oracle must say so.
+    let r = campaign(300_000, 2, Some(Mutation::Blind), None);
+    assert!(r.violation_count > 0, "{}", r.table());
+    let stop_classes = r
+        .violations
+        .iter()
+        .filter_map(|f| f.violation.fault.clone())
+        .collect::<std::collections::BTreeSet<_>>();
+    assert!(stop_classes.len() >= 3, "{stop_classes:?}");
+}
+
+#[test]
+fn a_controller_past_its_limits_breaks_the_invariants() {
+    let r = campaign(100_000, 3, Some(Mutation::Unlimited), None);
+    assert!(
+        r.violations.iter().any(|f| f.violation.fault.is_none()),
+        "{}",
+        r.table()
+    );
+}
+
+#[test]
+fn the_report_is_the_same_whatever_the_thread_count() {
+    let one = campaign(150_000, 4, None, Some(1));
+    let two = campaign(150_000, 4, None, Some(2));
+    assert_eq!(one, two);
+}
