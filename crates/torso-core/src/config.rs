@@ -1190,7 +1190,7 @@ impl DeviceConfig {
                 && s.fall_rate_window_s <= s.imu_timeout_s,
             "safety.fall_rate_window_s",
             "a time in [0.01, 0.05] s and no longer than safety.imu_timeout_s (one to five IMU \
-             samples at 100 Hz; a fall's onset is judged within two windows)",
+             samples at 100 Hz; on a steady link a fall's rate is judged within two windows)",
             s.fall_rate_window_s,
         )?;
         // A standing rider: beyond about 0.3 g forward and 0.5 g braking they cannot hold on.

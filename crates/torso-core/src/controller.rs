@@ -426,6 +426,10 @@ impl Controller {
             }
         };
         let device_shared = device.shared_control;
+        let rate = BendRate::new(
+            device.safety.fall_rate_window_s,
+            device.safety.imu_timeout_s,
+        );
         let mut c = Controller {
             supervisor,
             smoother,
@@ -449,7 +453,7 @@ impl Controller {
             base: Quat::IDENTITY,
             base_at: None,
             last_bad: LastBad::default(),
-            rate: BendRate::new(),
+            rate,
             reset_prev: false,
             dead_zone_since: None,
             drive_profile: 0,
@@ -677,7 +681,7 @@ impl Controller {
             self.last_bad.bar = !plausible_quat(q);
             if !self.last_bad.bar {
                 if let Some(at) = self.bar_at {
-                    self.rate.arrived(now - at, now, lim.imu_timeout_s);
+                    self.rate.arrived(now - at, now);
                 }
                 self.bar = q;
                 self.bar_at = Some(now);
@@ -689,7 +693,7 @@ impl Controller {
             self.last_bad.base = !plausible_quat(q);
             if !self.last_bad.base {
                 if let Some(at) = self.base_at {
-                    self.rate.arrived(now - at, now, lim.imu_timeout_s);
+                    self.rate.arrived(now - at, now);
                 }
                 self.base = q;
                 self.base_at = Some(now);
@@ -725,11 +729,11 @@ impl Controller {
         let theta_b = raw.map(|r| r - offset_rad);
         // The bending rate is measured between bar (torso) samples: the base may report in
         // other rows, and counting those as updates would divide a bar step by half its period.
-        // It is taken over at least `fall_rate_window_s` of arrival time, so samples that arrive in a
-        // burst (Bluetooth) are not divided by their tiny arrival gaps, and after a link gap
-        // from the last sample before it ([`crate::rate`]).
+        // It is taken over at least `fall_rate_window_s` of arrival time, from the older sample
+        // that reads it nearest zero (one that arrived late cannot inflate it; after a link gap
+        // the candidates reach back before the gap): [`crate::rate`].
         if fresh_bar && let Some(th) = raw {
-            self.rate.sample(th, now, lim.fall_rate_window_s);
+            self.rate.sample(th, now);
         }
         let theta_rate = self.rate.rate();
         let fall = theta_b.is_some_and(|th| libm::fabs(th) > lim.fall_angle_rad)

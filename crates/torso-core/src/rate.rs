@@ -2,106 +2,138 @@
 //! bends.
 //!
 //! The IMUs report over Bluetooth, and the controller knows when a sample *arrived*, not when
-//! it was *taken*. A sample never arrives before it is taken, and on a steady link every sample
-//! is late by about the same latency, so a rate measured between two arrivals at least a
-//! window apart (`[safety] fall_rate_window_s`, by default [`RATE_WINDOW_S`]) is the true rate
-//! but for the jitter: with the link's lateness varying by `J`, by up to `1 + J / window` (1.75×
-//! for the simulated link's 15 ms over 20 ms; a longer window reads less of it and judges a
-//! fall's onset within two windows). A radio gap breaks that: the
-//! samples the sensor made during the silence are held and then delivered together, and the
-//! loop, which takes the newest sample each step, may take an old one at the gap's end and the
-//! newest a step later. Measured from that old sample, a window of 20 ms of arrival time spans
-//! up to the whole gap of sensor time: up to `1 + gap / window` times the true rate (6× for a
-//! 100 ms gap), a false emergency stop at full deceleration with a rider aboard.
+//! it was *taken*. A sample never arrives before it is taken; call what it arrives beyond the
+//! link's usual latency its *lateness* (never negative). Measured between an older sample `a`
+//! and the newest `c`, the rate is `Δθ / (Δtaken + late_c − late_a)`: overstated exactly when
+//! `a` was later than `c`, and never when `a` was on time. So the rate is taken between the
+//! newest bar sample and several older ones (kept in a ring of [`RING`] samples), and the one
+//! nearest zero is reported: it is overstated only if every one of those older samples was
+//! later than the newest.
 //!
-//! The cure without the sensors' own clocks: a sample that arrives after a silence longer
-//! than [`GAP_S`] (on either IMU) may be late, and so may every sample delivered for as long
-//! again, while the held ones drain. During that *hold* the rate is measured from the last
-//! sample before the gap (an on-time anchor); measured from an on-time anchor to a late
-//! sample, the arrival span is at least the sensor span, so the rate can only be understated,
-//! never overstated. When the hold is over, the sample then delivered becomes the anchor. A
-//! hold lasts at most the input timeout (`imu_timeout_s`): a longer silence is a stale input
+//! Which older samples: on a steady link, those that arrived between one and two windows ago
+//! (`[safety] fall_rate_window_s`, by default [`RATE_WINDOW_S`]): one late sample among them
+//! (the link's jitter) is outvoted by an on-time one. After a *silence* longer than [`GAP_S`] on
+//! either IMU (a link gap: the samples made in it are held and delivered late, oldest first, as
+//! the loop takes one per step) the link is *suspect* for twice the silence (the held samples
+//! drain), and every sample back to the last one before the silence is a candidate, at most
+//! `2 · imu_timeout_s` + a window old. A longer silence than `imu_timeout_s` is a stale input
 //! (SAF-4) and stops the device anyway.
 //!
-//! What it costs: for up to a gap's length after a gap, the rate is averaged over the gap and
-//! the hold (the anchor is held at most twice the input timeout, then moves on the next
-//! sample a window later, even on a link that keeps stalling), so a fall that begins in a gap is
-//! judged on its mean rate since the gap began; the fall angle (SAF-3's other half) is judged
-//! on every sample as before.
+//! What it assumes: within twice a silence after it, the link is on time again, and the ring
+//! holds the samples of `2 · imu_timeout_s` (up to 290 Hz). A link whose backlog stays late
+//! longer, or lateness that grows over consecutive samples without a silence, can still read
+//! as a faster bend than it is.
+//!
+//! What it costs: a rate measured over a longer span is the mean over that span, and a fall's
+//! rate grows, so the rule fires later: on a steady link within two windows of a rate step
+//! (instead of one); while the link is suspect, within the candidate span (up to
+//! `2 · imu_timeout_s` + a window; measured for a 400 °/s fall: 130–150 ms against 40–50 ms).
+//! The fall angle (SAF-3's other half) is judged on every sample regardless.
 
 /// The default of `[safety] fall_rate_window_s`: the bending rate (SAF-3) is measured over at
 /// least this much arrival time (s), two bar samples at 100 Hz.
 pub const RATE_WINDOW_S: f64 = 0.02;
 
-/// A silence longer than this (s) between two samples of one IMU is a link gap: three sample
-/// periods at 100 Hz (a steady stream with the loop's phase and jitter stays below it; a hold
-/// started by a slow sample only lengthens the window).
-pub const GAP_S: f64 = 0.03;
+/// A silence longer than this (s) between two samples of one IMU is a link gap: between two and
+/// three sample periods at 100 Hz (a 100 Hz stream taken by a 100 Hz loop leaves 20 ms now and
+/// then; a gap counted where there was none only widens the candidates).
+pub const GAP_S: f64 = 0.025;
 
-/// The bending rate between bar samples, gap-aware (see the module documentation).
+/// Bar samples kept (at 100 Hz, 0.64 s).
+pub const RING: usize = 64;
+
+/// Times closer than this (s) are equal: the controller's clock adds up steps in floating point.
+const TOLERANCE_S: f64 = 1e-6;
+
+/// The bending rate between bar samples, lateness-aware (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BendRate {
-    /// The anchor: a bend (rad) and the time it arrived (s).
-    anchor: Option<(f64, f64)>,
-    /// Until this time (s) samples may be late: the anchor stays.
-    hold_until: f64,
-    /// The last rate measured (rad/s).
+    /// Bar samples: the bend (rad) and when it arrived (s); `ring[head]` the newest.
+    ring: [(f64, f64); RING],
+    len: usize,
+    head: usize,
+    window: f64,
+    max_span: f64,
+    /// Until then the link is suspect (s).
+    suspect_until: f64,
+    /// While suspect, samples that arrived at or after this time (s) are candidates.
+    suspect_from: f64,
     rate: f64,
 }
 
-impl Default for BendRate {
-    fn default() -> Self {
+impl BendRate {
+    /// A meter measuring over at least `window` s, whose link gaps last at most
+    /// `imu_timeout_s` (longer ones are stale inputs).
+    pub fn new(window: f64, imu_timeout_s: f64) -> Self {
         BendRate {
-            anchor: None,
-            hold_until: f64::NEG_INFINITY,
+            ring: [(0.0, 0.0); RING],
+            len: 0,
+            head: 0,
+            window,
+            max_span: 2.0 * imu_timeout_s + window,
+            suspect_until: f64::NEG_INFINITY,
+            suspect_from: f64::INFINITY,
             rate: 0.0,
         }
     }
-}
-
-impl BendRate {
-    /// A meter that has seen no sample.
-    pub fn new() -> Self {
-        Self::default()
-    }
 
     /// A sample of one IMU arrived at `now`, `silence` seconds after that IMU's previous one.
-    /// A silence longer than [`GAP_S`] holds the anchor for as long again (at most
-    /// `max_hold_s`), from `now`; gaps in a row hold it for at most `2 · max_hold_s` from the
-    /// time it arrived (a link that keeps stalling must not freeze the anchor, and the rate with
-    /// it, for good).
-    pub fn arrived(&mut self, silence: f64, now: f64, max_hold_s: f64) {
-        if silence > GAP_S {
-            let hold = if silence < max_hold_s {
-                silence
-            } else {
-                max_hold_s
-            };
-            let mut until = now + hold;
-            if let Some((_, at)) = self.anchor
-                && until > at + 2.0 * max_hold_s
-            {
-                until = at + 2.0 * max_hold_s;
-            }
-            if until > self.hold_until {
-                self.hold_until = until;
-            }
+    /// A silence longer than [`GAP_S`] makes the link suspect for twice as long, with the
+    /// bar samples from before it as candidates.
+    pub fn arrived(&mut self, silence: f64, now: f64) {
+        if !(silence > GAP_S) {
+            return;
+        }
+        let began = now - silence;
+        // A new suspicion starts where this silence began; one during another reaches back to
+        // the earlier's start (a sample before this silence may be a late one of that).
+        self.suspect_from = if now >= self.suspect_until {
+            began
+        } else {
+            self.suspect_from.min(began)
+        };
+        let hold = (2.0 * silence).min(self.max_span);
+        if now + hold > self.suspect_until {
+            self.suspect_until = now + hold;
         }
     }
 
-    /// A fresh bar sample: the bend `theta` (rad) at `now`, the rate measured over at least
-    /// `window` s. Returns the rate (rad/s), which is also kept for the steps without a bar
-    /// sample.
-    pub fn sample(&mut self, theta: f64, now: f64, window: f64) -> f64 {
-        match self.anchor {
-            None => self.anchor = Some((theta, now)),
-            Some((prev, at)) if now - at >= window => {
-                self.rate = (theta - prev) / (now - at);
-                if now >= self.hold_until {
-                    self.anchor = Some((theta, now));
-                }
+    /// A fresh bar sample: the bend `theta` (rad) at `now`. Returns the rate (rad/s), which is
+    /// also kept for the steps without a bar sample (and while no older sample is a window
+    /// old).
+    pub fn sample(&mut self, theta: f64, now: f64) -> f64 {
+        let suspect = now < self.suspect_until;
+        // The oldest candidate's age: two windows, or back to before the silence.
+        let span = if suspect {
+            (now - self.suspect_from).clamp(2.0 * self.window, self.max_span)
+        } else {
+            2.0 * self.window
+        };
+        let mut best: Option<f64> = None;
+        for k in 0..self.len {
+            let (th, at) = self.ring[(self.head + RING - k) % RING];
+            let age = now - at;
+            if age > span + TOLERANCE_S {
+                break;
             }
-            Some(_) => {}
+            if age + TOLERANCE_S >= self.window {
+                let r = (theta - th) / age;
+                // NaN (a non-finite bend) wins: it must not be outvoted.
+                best = match best {
+                    Some(b) if b.is_nan() => Some(b),
+                    Some(b) if !r.is_nan() && libm::fabs(r) >= libm::fabs(b) => Some(b),
+                    _ => Some(r),
+                };
+            }
+        }
+        if let Some(r) = best {
+            self.rate = r;
+        }
+        self.head = (self.head + 1) % RING;
+        self.ring[self.head] = (theta, now);
+        self.len = (self.len + 1).min(RING);
+        if !suspect {
+            self.suspect_from = f64::INFINITY;
         }
         self.rate
     }
@@ -114,64 +146,135 @@ impl BendRate {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
+    use std::vec::Vec;
 
     const W: f64 = RATE_WINDOW_S;
+    const TIMEOUT: f64 = 0.1;
+
+    /// A 100 Hz stream of a bend `theta(taken)` where `taken(k)` says which sample the step
+    /// `k` delivers (`None`: none); returns the rates read.
+    fn stream(
+        n: usize,
+        theta: impl Fn(f64) -> f64,
+        taken: impl Fn(usize) -> Option<usize>,
+    ) -> Vec<f64> {
+        let mut r = BendRate::new(W, TIMEOUT);
+        let mut last: Option<f64> = None;
+        let mut out = Vec::new();
+        for k in 0..n {
+            let now = 1000.0 + 0.01 * k as f64;
+            if let Some(j) = taken(k) {
+                if let Some(at) = last {
+                    r.arrived(now - at, now);
+                }
+                last = Some(now);
+                r.sample(theta(1000.0 + 0.01 * j as f64), now);
+            }
+            out.push(r.rate());
+        }
+        out
+    }
 
     #[test]
     fn a_steady_stream_reads_its_rate() {
-        let mut r = BendRate::new();
+        let rates = stream(20, |t| 2.0 * t, Some);
+        assert!((rates[19] - 2.0).abs() < 1e-6, "{}", rates[19]);
+    }
+
+    #[test]
+    fn an_old_sample_at_a_gap_s_end_is_not_a_fast_bend() {
+        // 1 rad/s; silent for steps 11–15, then the sample of step 11, the newest after.
+        let rates = stream(
+            40,
+            |t| t,
+            |k| match k {
+                11..=15 => None,
+                16 => Some(11),
+                _ => Some(k),
+            },
+        );
+        let top = rates.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        assert!(top <= 1.0 + 1e-6, "{top}");
+    }
+
+    #[test]
+    fn a_backlog_that_drains_slowly_is_not_a_fast_bend() {
+        // Silent 40 ms, then delivered 40 ms late for 60 ms, then on time.
+        let rates = stream(
+            40,
+            |t| t,
+            |k| match k {
+                11..=14 => None,
+                15..=20 => Some(k - 4),
+                _ => Some(k),
+            },
+        );
+        let top = rates.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        assert!(top <= 1.0 + 1e-6, "{top}");
+    }
+
+    #[test]
+    fn a_link_that_keeps_stalling_is_not_a_fast_bend() {
+        let rates = stream(
+            400,
+            |t| t,
+            |k| match k % 9 {
+                2..=5 => None,
+                6 => Some(k - 4),
+                _ => Some(k),
+            },
+        );
+        let top = rates.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        assert!(top <= 1.0 + 1e-6, "{top}");
+    }
+
+    #[test]
+    fn one_late_sample_without_a_gap_is_outvoted() {
+        // Every seventh step delivers the sample of the step before (10 ms late).
+        let rates = stream(200, |t| t, |k| Some(if k % 7 == 3 { k - 1 } else { k }));
+        let top = rates.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        assert!(top <= 1.0 + 1e-6, "{top}");
+    }
+
+    #[test]
+    fn the_suspicion_ends_twice_the_silence_after_it() {
+        // A 60 ms silence at a standstill, then a rate step at step 40 (1 rad/s): the gap ended
+        // at step 16, the suspicion 120 ms later (step 28), so the step is read over the
+        // steady link's candidates (two windows), within two windows of it.
+        let bend = |t: f64| if t < 1000.395 { 0.0 } else { t - 1000.395 };
+        let rates = stream(60, bend, |k| match k {
+            11..=15 => None,
+            _ => Some(k),
+        });
+        assert!(rates[43] > 0.3, "{:?}", &rates[38..46]);
+        // Kept suspect for longer, the candidates would reach back before the step.
+        let suspect = stream(60, bend, |k| match k {
+            11..=15 | 31..=35 => None,
+            _ => Some(k),
+        });
+        assert!(suspect[43] < rates[43], "{} {}", suspect[43], rates[43]);
+    }
+
+    #[test]
+    fn a_base_gap_makes_the_link_suspect_too() {
+        let mut r = BendRate::new(W, TIMEOUT);
         for k in 0..10 {
             let t = 0.01 * k as f64;
-            r.arrived(0.01, t, 0.1);
-            r.sample(2.0 * t, t, W);
+            r.sample(t, t);
         }
-        assert!((r.rate() - 2.0).abs() < 1e-9, "{}", r.rate());
+        // The base was silent for 60 ms: the bar sample at 0.10 is paired with a late base.
+        r.arrived(0.06, 0.10);
+        assert!(r.suspect_until > 0.2 && r.suspect_from <= 0.04 + 1e-9);
     }
 
     #[test]
-    fn a_gap_keeps_the_anchor_before_it_for_as_long_again() {
-        let mut r = BendRate::new();
-        r.sample(0.0, 0.0, W);
-        r.sample(0.02, 0.02, W);
-        // 60 ms of silence, then a sample taken at 0.03 s (1 rad/s true rate).
-        r.arrived(0.06, 0.08, 0.1);
-        let first = r.sample(0.03, 0.08, W);
-        assert!((first - 0.01 / 0.06).abs() < 1e-9, "{first}");
-        // The newest one a step later: measured from 0.02, not from the late sample.
-        let next = r.sample(0.09, 0.09, W);
-        assert!((next - 1.0).abs() < 1e-9, "{next}");
-        // After the hold (0.08 + 0.06) the anchor moves on.
-        r.sample(0.14, 0.14, W);
-        let after = r.sample(0.16, 0.16, W);
-        assert!((after - 1.0).abs() < 1e-9, "{after}");
-    }
-
-    #[test]
-    fn a_link_that_keeps_stalling_does_not_freeze_the_anchor() {
-        // A sample every 40 ms (each after a "gap"), the bend at 1 rad/s, then at 4 rad/s from
-        // t = 1 s: within two holds and a window of the change, the rate reads the new one.
-        let mut r = BendRate::new();
-        let mut theta = 0.0;
-        let mut read_at_2s = 0.0;
-        for k in 1..=50 {
-            let t = 0.04 * k as f64;
-            theta += if t <= 1.0 { 0.04 } else { 0.16 };
-            r.arrived(0.04, t, 0.1);
-            read_at_2s = r.sample(theta, t, W);
+    fn a_non_finite_bend_is_not_outvoted() {
+        let mut r = BendRate::new(W, TIMEOUT);
+        for k in 0..5 {
+            r.sample(0.0, 0.01 * k as f64);
         }
-        assert!((read_at_2s - 4.0).abs() < 1e-6, "{read_at_2s}");
-    }
-
-    #[test]
-    fn a_hold_lasts_at_most_the_given_bound() {
-        let mut r = BendRate::new();
-        r.sample(0.0, 0.0, W);
-        r.arrived(5.0, 5.0, 0.1);
-        r.sample(0.0, 5.0, W);
-        // The hold ends at 5.1: the sample at 5.2 becomes the anchor.
-        r.sample(1.0, 5.2, W);
-        let v = r.sample(1.4, 5.3, W);
-        assert!((v - 4.0).abs() < 1e-6, "{v}");
+        assert!(r.sample(f64::NAN, 0.05).is_nan());
     }
 }

@@ -102,9 +102,9 @@ fsr_timeout_s = 0.05             # SAF-4: no fresh FSR sample for this long -> s
 imu_timeout_s = 0.10             # SAF-4: no fresh sample from either IMU for this long -> stop (< 1 s)
 fall_angle_deg = 60.0            # SAF-3: |theta_b| beyond this -> emergency stop
 fall_rate_deg_s = 200.0          # SAF-3: bending rate beyond this -> emergency stop
-fall_rate_window_s = 0.02        # SAF-3: the rate is measured over at least this much arrival
-                                 # time (0.01-0.05 s); longer reads the link's jitter less,
-                                 # and a fall's onset within two windows
+fall_rate_window_s = 0.02        # SAF-3: the rate is measured over one to two windows of
+                                 # arrival time (0.01-0.05 s; after a link gap back to before
+                                 # it): longer reads the link's jitter less, a fall later
 max_accel_mps2 = 1.0             # SAF-9: linear acceleration limit (at most 3)
 max_decel_mps2 = 2.0             # SAF-9: linear deceleration limit (at most 5)
 stop_decel_mps2 = 1.5            # SAF-9: deceleration of a controlled stop (<= max_decel)

@@ -238,9 +238,10 @@ fn saf_3_held_imu_samples_after_link_gaps_are_not_falls() {
 
 #[test]
 fn saf_3_a_longer_rate_window_reads_a_jittery_link_without_false_trips() {
-    // The same quick trunk over the default link's 15 ms of jitter: over a 20 ms window a late
-    // sample as the anchor and an on-time one at the end read up to 1.75× the true rate (seed
-    // 1's stop task: two trips in ten riders at the default 0.02 s). Over 40 ms, at most 1.375×.
+    // The same quick trunk over the default link's 15 ms of jitter, delivered in order: its
+    // lateness can shrink over consecutive samples without a silence, and over one to two
+    // windows of 20 ms a rider leaning at about 122 °/s can read as 200 °/s (seed 2's fourth
+    // rider on the stop task trips at the default 0.02 s). Over 40 ms it does not.
     let w = quick_trunk_gaps();
     let mut cfg = DeviceConfig::default();
     cfg.safety.fall_rate_window_s = 0.04;
@@ -249,7 +250,7 @@ fn saf_3_a_longer_rate_window_reads_a_jittery_link_without_false_trips() {
         let s = run(
             &w,
             &d,
-            &spec(&w, 1, rider, Interface::Torso, Task::Stop),
+            &spec(&w, 2, rider, Interface::Torso, Task::Stop),
             None,
         );
         assert_eq!(
