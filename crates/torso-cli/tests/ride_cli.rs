@@ -611,3 +611,62 @@ fn replicates_summarise_each_metric_across_seeds_as_the_seeds_own_summaries_say(
     assert_eq!(r["wilcoxon"]["stop_overshoot"]["seeds"], 3);
     assert_eq!(r["wilcoxon"]["stop_overshoot"]["share_p_below_0_05"], 0.0);
 }
+
+#[test]
+fn every_recording_level_gives_the_same_metrics_and_summary() {
+    // Path (track files evaluated by `torso eval runs`) and stop (in-memory values) sessions.
+    let d = tempfile::tempdir().expect("tmp");
+    let args = ["--riders", "1", "--task", "all", "--seed", "6"];
+    let mut kept = Vec::new();
+    for level in ["full", "eval", "none"] {
+        let out = d.path().join(level);
+        let mut a = args.to_vec();
+        a.extend(["--record", level]);
+        let o = ride(&out, &a);
+        assert!(o.status.success(), "{level}: {}", text(&o.stderr));
+        let f = files(&out);
+        let get = |name: &str| {
+            f.iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, b)| b.clone())
+                .unwrap_or_else(|| panic!("{level}: no {name}"))
+        };
+        kept.push((get("metrics.csv"), get("summary.json")));
+        let names: Vec<&str> = f.iter().map(|(n, _)| n.as_str()).collect();
+        let controller = names.iter().any(|n| n.ends_with("controller.csv"));
+        let tracks = names.iter().filter(|n| n.ends_with("track.csv")).count();
+        match level {
+            "full" => assert!(controller && tracks >= 4, "{names:?}"),
+            // What `torso eval runs` needs, and it reads it.
+            "eval" => {
+                assert!(!controller && tracks == 4, "{names:?}");
+                let runs = out.join("runs.csv").to_string_lossy().into_owned();
+                let e = torso(&["eval", "runs", "--runs", &runs]);
+                assert!(e.status.success(), "{}", text(&e.stderr));
+            }
+            _ => assert!(
+                !controller && tracks == 0 && !names.contains(&"runs.csv"),
+                "{names:?}"
+            ),
+        }
+    }
+    assert_eq!(kept[0], kept[1], "eval differs from full");
+    assert_eq!(kept[0], kept[2], "none differs from full");
+}
+
+#[test]
+fn a_ride_without_session_files_leaves_no_stale_runs_file() {
+    let d = tempfile::tempdir().expect("tmp");
+    let out = d.path().join("r");
+    let args = ["--riders", "1", "--task", "path", "--interface", "torso"];
+    assert!(ride(&out, &args).status.success());
+    assert!(out.join("runs.csv").exists());
+    let mut none = args.to_vec();
+    none.extend(["--record", "none"]);
+    assert!(ride(&out, &none).status.success());
+    assert!(
+        !out.join("runs.csv").exists(),
+        "runs.csv names deleted track files"
+    );
+    assert!(!out.join("sessions").exists());
+}

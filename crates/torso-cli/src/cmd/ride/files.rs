@@ -77,8 +77,39 @@ fn num(x: f64) -> String {
     }
 }
 
-/// Writes one session's files.
-pub fn write_session(out: &Path, s: &Session, device: &Device) -> Result<()> {
+/// Removes `path` if it exists (a file `torso ride` wrote into its own folder before).
+pub fn remove_if_present(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e).with_context(|| format!("{}: cannot remove", path.display())),
+    }
+}
+
+/// How much of each session `torso ride` writes (`--record`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Record {
+    /// Every session's controller.csv, legs.csv, track and odometry files and profile.
+    Full,
+    /// What `torso eval runs` needs: runs.csv with the path sessions' track and odometry files.
+    Eval,
+    /// No session files: metrics.csv (from the sessions in memory) and summary.json.
+    None,
+}
+
+/// Writes one session's files at `level`.
+pub fn write_session(out: &Path, s: &Session, device: &Device, level: Record) -> Result<()> {
+    match level {
+        Record::None => Ok(()),
+        Record::Eval if s.spec.task != Task::Path => Ok(()),
+        Record::Eval => write_session_files(out, s, device, false),
+        Record::Full => write_session_files(out, s, device, true),
+    }
+}
+
+/// Writes one session's files: its track and odometry, and with `all` its controller.csv,
+/// legs.csv and profile.
+fn write_session_files(out: &Path, s: &Session, device: &Device, all: bool) -> Result<()> {
     let rel = session_dir(
         &s.spec.traits.id,
         s.spec.interface.name(),
@@ -86,6 +117,21 @@ pub fn write_session(out: &Path, s: &Session, device: &Device) -> Result<()> {
     );
     let dir = out.join(&rel);
     std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    if all {
+        write_controller_and_legs(&dir, s, device)?;
+    }
+    write_track_and_odometry(&dir, s)?;
+    if all
+        && s.spec.interface == torso_sim::ride::Interface::Torso
+        && let Some(p) = &s.profile
+    {
+        save_profile(&dir.join("profile.toml"), p)?;
+    }
+    Ok(())
+}
+
+/// controller.csv (every step) and legs.csv.
+fn write_controller_and_legs(dir: &Path, s: &Session, device: &Device) -> Result<()> {
     let n = device.fsr_count();
     let mut c = String::from(
         "t,leg,state,rule,v_cmd,w_cmd,v,w,x,y,heading,theta_b_deg,theta_true_deg,delta,p,tiles",
@@ -141,8 +187,11 @@ pub fn write_session(out: &Path, s: &Session, device: &Device) -> Result<()> {
             u8::from(l.still)
         );
     }
-    write_text(&dir.join("legs.csv"), &legs)?;
+    write_text(&dir.join("legs.csv"), &legs)
+}
 
+/// The track and odometry files.
+fn write_track_and_odometry(dir: &Path, s: &Session) -> Result<()> {
     // Track and odometry: per path set from its start to the finish line (the window of CT,
     // A_e and A_a), for the other tasks the whole session.
     let windows: Vec<(String, f64, f64)> = if s.spec.task == Task::Path {
@@ -162,9 +211,6 @@ pub fn write_session(out: &Path, s: &Session, device: &Device) -> Result<()> {
         }
         write_text(&dir.join(format!("{prefix}track.csv")), &track)?;
         write_text(&dir.join(format!("{prefix}odometry.csv")), &odom)?;
-    }
-    if torso && let Some(p) = &s.profile {
-        save_profile(&dir.join("profile.toml"), p)?;
     }
     Ok(())
 }
@@ -197,18 +243,48 @@ pub fn write_runs(out: &Path, sessions: &[SessionMetrics]) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// Evaluates `runs.csv` with `torso eval runs`, adds the task metrics and writes
-/// `metrics.csv`; returns all rows.
+/// The path metrics of the sessions in memory, in the rows and order `torso eval runs` gives
+/// for `runs.csv` (the same functions on the same numbers: `--record none` writes the same
+/// metrics.csv as `full`).
+fn path_rows(out: &Path, sessions: &[SessionMetrics]) -> Vec<MetricRow> {
+    let mut rows = Vec::new();
+    for m in sessions.iter().filter(|m| m.task == Task::Path) {
+        for (label, _, _) in &m.path_sets {
+            let names: &[&str] = match label.as_str() {
+                "slow" => &["A_e", "A_e_max", "A_a_paper", "A_a_mean"],
+                _ => &["CT"],
+            };
+            for name in names {
+                if let Some((_, value)) = m.path_values.iter().find(|(n, _)| n == name) {
+                    rows.push(MetricRow {
+                        participant: m.rider.clone(),
+                        interface: m.interface.name().into(),
+                        task: "path".into(),
+                        metric: (*name).into(),
+                        value: *value,
+                        file: out.join("metrics.csv"),
+                        row: rows.len(),
+                        line: rows.len() as u64 + 2,
+                    });
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// Evaluates `runs.csv` with `torso eval runs` (or, with `runs` `None`, the sessions in
+/// memory), adds the task metrics and writes `metrics.csv`; returns all rows.
 pub fn write_metrics(
     out: &Path,
-    runs: &Path,
+    runs: Option<&Path>,
     sessions: &[SessionMetrics],
 ) -> Result<Vec<MetricRow>> {
     let has_runs = sessions.iter().any(|m| !m.path_sets.is_empty());
-    let mut rows = if has_runs {
-        torso_eval::runs::evaluate(runs)?
-    } else {
-        Vec::new()
+    let mut rows = match runs {
+        Some(runs) if has_runs => torso_eval::runs::evaluate(runs)?,
+        Some(_) => Vec::new(),
+        None => path_rows(out, sessions),
     };
     for m in sessions {
         for (metric, value) in m.task_values() {

@@ -126,6 +126,10 @@ pub struct RideArgs {
     /// Figure format.
     #[arg(long, value_enum, default_value_t = FigureFormat::Svg)]
     figures: FigureFormat,
+    /// How much of each session to write: `full` (every step), `eval` (what `torso eval runs`
+    /// needs), `none` (metrics.csv and summary.json only; the same bytes at every level).
+    #[arg(long, value_enum, default_value_t = files::Record::Full)]
+    record: files::Record,
     /// Run a fault campaign instead of the experiment: torso sessions with faults injected at
     /// random, every control step checked by an oracle apart from the supervisor
     /// (campaign.json; exits with an error on a violation).
@@ -270,16 +274,16 @@ impl Progress for Bar<'_> {
     }
 }
 
-/// Runs `torso ride`.
-/// The command line as given, `torso` for the program's path and without `--out DIR` (where the
-/// files go is not part of the result: the same ride into two folders gives the same bytes).
+/// The command line as given, `torso` for the program's path and without `--out DIR` and
+/// `--record LEVEL` (where the files go and how many are kept are not part of the result: the
+/// same ride into two folders, or at two recording levels, gives the same summary bytes).
 fn command_without_out() -> Vec<String> {
     let mut out = vec!["torso".to_string()];
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
-        if a == "--out" {
+        if a == "--out" || a == "--record" {
             args.next();
-        } else if !a.starts_with("--out=") {
+        } else if !a.starts_with("--out=") && !a.starts_with("--record=") {
             out.push(a);
         }
     }
@@ -309,6 +313,7 @@ fn provenance(a: &RideArgs) -> serde_json::Value {
     })
 }
 
+/// Runs `torso ride`.
 pub fn run(a: RideArgs) -> Result<()> {
     if a.default_world {
         print!("{}", files::default_world_toml());
@@ -384,6 +389,10 @@ pub fn run(a: RideArgs) -> Result<()> {
         torso_runtime::files::check_not_an_input("--out", &a.out.join(name), &inputs)?;
     }
     files::prepare_out(&a.out)?;
+    if a.record == files::Record::None {
+        // A runs.csv of an earlier ride into this folder would name deleted track files.
+        files::remove_if_present(&a.out.join("runs.csv"))?;
+    }
     // What the riders rode with: the device configuration in force (the options beyond the
     // paper among it) and the world, every key filled in.
     files::write_text(
@@ -399,7 +408,7 @@ pub fn run(a: RideArgs) -> Result<()> {
     let fig_rider = specs.first().map(|s| s.traits.id.clone());
     let figure_sessions = Mutex::new(Vec::<Session>::new());
     let writer = |s: &Session| -> Result<()> {
-        files::write_session(&out, s, &cfg.device)?;
+        files::write_session(&out, s, &cfg.device, a.record)?;
         if Some(&s.spec.traits.id) == fig_rider.as_ref()
             && let Ok(mut v) = figure_sessions.lock()
         {
@@ -417,8 +426,11 @@ pub fn run(a: RideArgs) -> Result<()> {
         &bar,
     )?;
     bar.check()?;
-    let runs = files::write_runs(&out, &metrics)?;
-    files::write_metrics(&out, &runs, &metrics)?;
+    let runs = match a.record {
+        files::Record::None => None,
+        _ => Some(files::write_runs(&out, &metrics)?),
+    };
+    files::write_metrics(&out, runs.as_deref(), &metrics)?;
     let summary = Report::build(&metrics).summary();
     let mut json = serde_json::to_value(&summary).context("the summary as JSON")?;
     if let Some(o) = json.as_object_mut() {
@@ -437,9 +449,19 @@ pub fn run(a: RideArgs) -> Result<()> {
         Format::Table => {
             print!("{}", table::summary(&summary));
             println!(
-                "wrote {} ({} sessions; runs.csv, metrics.csv, summary.json, config.toml, world.toml{})",
+                "wrote {} ({} sessions{}; {}metrics.csv, summary.json, config.toml, world.toml{})",
                 out.display(),
                 specs.len(),
+                match a.record {
+                    files::Record::Full => "",
+                    files::Record::Eval => ", their track and odometry",
+                    files::Record::None => ", no session files",
+                },
+                if a.record == files::Record::None {
+                    ""
+                } else {
+                    "runs.csv, "
+                },
                 if figs.is_empty() {
                     String::new()
                 } else {
