@@ -14,21 +14,29 @@
 //! (`[safety] fall_rate_window_s`, by default [`RATE_WINDOW_S`]): one late sample among them
 //! (the link's jitter) is outvoted by an on-time one. After a *silence* longer than [`GAP_S`] on
 //! either IMU (a link gap: the samples made in it are held and delivered late, oldest first, as
-//! the loop takes one per step) the link is *suspect* for twice the silence (the held samples
-//! drain), and every sample back to the last one before the silence is a candidate, at most
-//! `2 · imu_timeout_s` + a window old. A longer silence than `imu_timeout_s` is a stale input
-//! (SAF-4) and stops the device anyway.
+//! the loop takes one per step; a silent base pairs a stale chair with a fresh bar) the link is
+//! *suspect* for twice the silence (the held samples drain), and every sample back to the
+//! start of the silence is a candidate, at most `2 · imu_timeout_s` + a window old. Silences
+//! that overlap reach back to the earliest still in force, and each expires on its own, so a
+//! link that keeps stalling keeps a reach of a few silences, not a growing one. A silence
+//! longer than `imu_timeout_s` is a stale input (SAF-4) and stops the device anyway.
 //!
-//! What it assumes: within twice a silence after it, the link is on time again, and the ring
-//! holds the samples of `2 · imu_timeout_s` (up to 290 Hz). A link whose backlog stays late
-//! longer, or lateness that grows over consecutive samples without a silence, can still read
-//! as a faster bend than it is.
+//! What it cannot do (arrival times alone cannot tell a late sample from a fast bend): a link
+//! that falls behind by single missed steps (each silence 20 ms, below [`GAP_S`]) and then
+//! catches up reads `(3 + L) / 3` times the true rate for a lag of `L` steps (an independent
+//! review: 105 °/s read as 210 °/s after a 30 ms lag, 125 °/s after 20 ms); so does a backlog
+//! still late when its suspicion ends (twice the silence), or a base sample paired late while
+//! the chair pitches. The IMUs' own sample counters would end this (not used yet: the LPMS
+//! counter's units are unconfirmed on the real sensor). The ring holds [`RING`] samples: at
+//! 100 Hz 1.28 s; a faster IMU or a longer `imu_timeout_s` caps the reach at what it holds.
 //!
 //! What it costs: a rate measured over a longer span is the mean over that span, and a fall's
 //! rate grows, so the rule fires later: on a steady link within two windows of a rate step
-//! (instead of one); while the link is suspect, within the candidate span (up to
-//! `2 · imu_timeout_s` + a window; measured for a 400 °/s fall: 130–150 ms against 40–50 ms).
-//! The fall angle (SAF-3's other half) is judged on every sample regardless.
+//! (instead of one; a 400 °/s fall from rest is caught 20 ms after its onset); while the link
+//! is suspect, within the candidate span (the reach of the silences in force; the fall is then
+//! caught at about `fall_rate_deg_s × span`: a 400 °/s fall 110 ms after its onset, at 44°, on
+//! a link that keeps stalling). The fall angle (SAF-3's other half) is judged on every sample
+//! regardless.
 
 /// The default of `[safety] fall_rate_window_s`: the bending rate (SAF-3) is measured over at
 /// least this much arrival time (s), two bar samples at 100 Hz.
@@ -39,8 +47,8 @@ pub const RATE_WINDOW_S: f64 = 0.02;
 /// then; a gap counted where there was none only widens the candidates).
 pub const GAP_S: f64 = 0.025;
 
-/// Bar samples kept (at 100 Hz, 0.64 s).
-pub const RING: usize = 64;
+/// Bar samples kept (at 100 Hz, 1.28 s; the candidates' reach is at most what they cover).
+pub const RING: usize = 128;
 
 /// Times closer than this (s) are equal: the controller's clock adds up steps in floating point.
 const TOLERANCE_S: f64 = 1e-6;
@@ -54,12 +62,14 @@ pub struct BendRate {
     head: usize,
     window: f64,
     max_span: f64,
-    /// Until then the link is suspect (s).
-    suspect_until: f64,
-    /// While suspect, samples that arrived at or after this time (s) are candidates.
-    suspect_from: f64,
+    /// The silences the link is suspect for: `(began, until)` (s), each for twice its own
+    /// length from its end; unused slots are `(∞, −∞)`.
+    suspect: [(f64, f64); SILENCES],
     rate: f64,
 }
+
+/// Silences remembered at once (the oldest-ending is replaced when all are in use).
+const SILENCES: usize = 8;
 
 impl BendRate {
     /// A meter measuring over at least `window` s, whose link gaps last at most
@@ -71,43 +81,48 @@ impl BendRate {
             head: 0,
             window,
             max_span: 2.0 * imu_timeout_s + window,
-            suspect_until: f64::NEG_INFINITY,
-            suspect_from: f64::INFINITY,
+            suspect: [(f64::INFINITY, f64::NEG_INFINITY); SILENCES],
             rate: 0.0,
         }
     }
 
     /// A sample of one IMU arrived at `now`, `silence` seconds after that IMU's previous one.
     /// A silence longer than [`GAP_S`] makes the link suspect for twice as long, with the
-    /// bar samples from before it as candidates.
+    /// bar samples from before it as candidates. Each silence expires on its own: silences that
+    /// overlap reach back to the earliest still in force, and no further.
     pub fn arrived(&mut self, silence: f64, now: f64) {
         if !(silence > GAP_S) {
             return;
         }
-        let began = now - silence;
-        // A new suspicion starts where this silence began; one during another reaches back to
-        // the earlier's start (a sample before this silence may be a late one of that).
-        self.suspect_from = if now >= self.suspect_until {
-            began
-        } else {
-            self.suspect_from.min(began)
-        };
-        let hold = (2.0 * silence).min(self.max_span);
-        if now + hold > self.suspect_until {
-            self.suspect_until = now + hold;
+        let entry = (now - silence, now + (2.0 * silence).min(self.max_span));
+        // The slot that ends first (an expired or unused one among them).
+        let mut slot = 0;
+        for (i, e) in self.suspect.iter().enumerate() {
+            if e.1 < self.suspect[slot].1 {
+                slot = i;
+            }
         }
+        self.suspect[slot] = entry;
+    }
+
+    /// Where the candidates reach back to at `now`: the start of the earliest silence still in
+    /// force (`None`: the link is not suspect).
+    fn reach(&self, now: f64) -> Option<f64> {
+        self.suspect
+            .iter()
+            .filter(|e| now < e.1)
+            .map(|e| e.0)
+            .fold(None, |m: Option<f64>, b| Some(m.map_or(b, |m| m.min(b))))
     }
 
     /// A fresh bar sample: the bend `theta` (rad) at `now`. Returns the rate (rad/s), which is
     /// also kept for the steps without a bar sample (and while no older sample is a window
     /// old).
     pub fn sample(&mut self, theta: f64, now: f64) -> f64 {
-        let suspect = now < self.suspect_until;
         // The oldest candidate's age: two windows, or back to before the silence.
-        let span = if suspect {
-            (now - self.suspect_from).clamp(2.0 * self.window, self.max_span)
-        } else {
-            2.0 * self.window
+        let span = match self.reach(now) {
+            Some(from) => (now - from).clamp(2.0 * self.window, self.max_span),
+            None => 2.0 * self.window,
         };
         let mut best: Option<f64> = None;
         for k in 0..self.len {
@@ -132,9 +147,6 @@ impl BendRate {
         self.head = (self.head + 1) % RING;
         self.ring[self.head] = (theta, now);
         self.len = (self.len + 1).min(RING);
-        if !suspect {
-            self.suspect_from = f64::INFINITY;
-        }
         self.rate
     }
 
@@ -258,6 +270,23 @@ mod tests {
     }
 
     #[test]
+    fn overlapping_silences_reach_back_to_the_earliest_in_force_and_expire_on_their_own() {
+        let mut r = BendRate::new(W, TIMEOUT);
+        // 60 ms silence ending at 1.0 (in force to 1.12), 30 ms one ending at 1.05 (to 1.11).
+        r.arrived(0.06, 1.0);
+        r.arrived(0.03, 1.05);
+        assert_eq!(r.reach(1.06), Some(1.0 - 0.06));
+        // A link that keeps stalling does not keep the first reach: silences of 30 ms every
+        // 40 ms reach back about three of them, never to the first.
+        for k in 0..50 {
+            r.arrived(0.03, 1.2 + 0.04 * k as f64);
+        }
+        let now = 1.2 + 0.04 * 49.0;
+        let from = r.reach(now).unwrap();
+        assert!(now - from < 0.1 + 1e-9, "{}", now - from);
+    }
+
+    #[test]
     fn a_base_gap_makes_the_link_suspect_too() {
         let mut r = BendRate::new(W, TIMEOUT);
         for k in 0..10 {
@@ -266,7 +295,8 @@ mod tests {
         }
         // The base was silent for 60 ms: the bar sample at 0.10 is paired with a late base.
         r.arrived(0.06, 0.10);
-        assert!(r.suspect_until > 0.2 && r.suspect_from <= 0.04 + 1e-9);
+        assert_eq!(r.reach(0.2), Some(0.10 - 0.06));
+        assert_eq!(r.reach(0.23), None);
     }
 
     #[test]

@@ -227,3 +227,31 @@ fn saf_3_the_configured_window_is_the_one_used() {
         );
     }
 }
+
+#[test]
+fn saf_3_a_base_gap_makes_late_bar_samples_suspect() {
+    // The bar link falls behind by single missed steps (no silence beyond GAP_S: the rate has
+    // no reason to doubt it) and catches up; read from its late samples alone, 105 °/s reads
+    // as 210 °/s. The base IMU was silent for 70 ms over the same stretch: a link gap, so the
+    // candidates reach back to before it and the catch-up is read for what it is.
+    let bar = |k: usize| match k {
+        30 | 32 | 34 => None,
+        31 => Some(30),
+        33 => Some(31),
+        35 => Some(32),
+        36 => Some(33),
+        37 => Some(35),
+        _ => Some(k),
+    };
+    let base = |k: usize| !(30..=35).contains(&k);
+    let ramp = |j: usize| 1.05 * j.saturating_sub(20) as f64;
+    // Without the base's silence it trips (the rate cannot tell; see the README).
+    assert!(run(60, &ramp, &bar, &always).estop.is_some());
+    let r = run(60, &ramp, &bar, &base);
+    assert!(
+        r.estop.is_none(),
+        "false SAF-3 {:?}, max rate {:.0} °/s",
+        r.estop,
+        r.max_rate
+    );
+}

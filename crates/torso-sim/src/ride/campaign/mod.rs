@@ -150,9 +150,15 @@ pub fn draw_session(
     } else {
         spec.classes.clone()
     };
+    let mut drawn: Vec<FaultClass> = Vec::new();
     let faults = (0..n)
         .map(|_| {
-            let c = classes[(rng.uniform() * classes.len() as f64) as usize % classes.len()];
+            // Two faults of a session are of two classes (where there are two to draw from).
+            let mut c = classes[(rng.uniform() * classes.len() as f64) as usize % classes.len()];
+            while drawn.contains(&c) && classes.len() > drawn.len() {
+                c = classes[(rng.uniform() * classes.len() as f64) as usize % classes.len()];
+            }
+            drawn.push(c);
             // Most onsets while the rider drives (the riders calibrate for the first 40 s or
             // so and the stop task ends near 70 s), some during calibration and arming.
             let (from, to) = if rng.chance(0.8) {
@@ -181,6 +187,8 @@ struct Faulty<'a> {
     seen: Vec<Option<f64>>,
     detected: Vec<Option<f64>>,
     distance: Vec<(f64, bool)>,
+    /// The fault ended before the device stood still (no stop distance).
+    cut: Vec<bool>,
     oracle: Oracle,
     violations: Vec<(usize, Violation)>,
     last: Option<Output>,
@@ -199,12 +207,19 @@ impl Brain for Faulty<'_> {
     fn step(&mut self, inputs: &Inputs, t: f64) -> Output {
         let dt = t - self.last_t;
         self.last_t = t;
-        // Distance from detection to standstill (the device's own odometry).
-        for (detected, (moved, still)) in self.detected.iter().zip(&mut self.distance) {
-            if detected.is_some() && !*still {
-                *moved += self.pose_v.abs() * dt;
-                *still = self.pose_v.abs() < 0.01;
+        // Distance from detection to standstill (the device's own odometry); a stop that does
+        // not latch (a lost contact) and ends first has none: the rider drove on.
+        for (i, (moved, still)) in self.distance.iter_mut().enumerate() {
+            if self.detected[i].is_none() || *still || self.cut[i] {
+                continue;
             }
+            let (f, expect) = &self.faults[i];
+            if matches!(expect, catalogue::Expect::Stop { latched: false, .. }) && t >= f.end_s {
+                self.cut[i] = true;
+                continue;
+            }
+            *moved += self.pose_v.abs() * dt;
+            *still = self.pose_v.abs() < 0.01;
         }
         if self.faults.iter().any(|(f, _)| stalls(f, t))
             && let Some(last) = &self.last
@@ -223,11 +238,19 @@ impl Brain for Faulty<'_> {
             remote_link: inputs.remote_link,
         };
         let mut s = clean.clone();
-        for (i, (f, expect)) in self.faults.iter().enumerate() {
+        for (i, (f, _)) in self.faults.iter().enumerate() {
             apply(f, &mut self.memory[i], t, self.device, &mut s);
-            if self.seen[i].is_none() && visible(f, t, &s) {
-                self.seen[i] = Some(t);
-                self.oracle.seen(i, *expect, t);
+        }
+        // What the controller is given shows the fault (one fault can hide another: a lost
+        // contact zeroes a shorted channel); a rule's clock runs while it shows without a break.
+        for (i, (f, expect)) in self.faults.iter().enumerate() {
+            if visible(f, t, &s, self.device) {
+                if self.seen[i].is_none() {
+                    self.seen[i] = Some(t);
+                    self.oracle.seen(i, *expect, t);
+                }
+            } else if self.seen[i].is_some() && self.oracle.unseen(i, t) {
+                self.seen[i] = None;
             }
         }
         let given = if self.mutation == Some(Mutation::Blind) {
@@ -287,20 +310,35 @@ impl Brain for Faulty<'_> {
     }
 }
 
-/// Whether the fault shows in this step's inputs (when the rules' clocks start).
-fn visible(f: &Fault, t: f64, s: &Sensed) -> bool {
+/// Whether the fault shows in this step's inputs, as given to the controller (when the rules'
+/// clocks start).
+fn visible(f: &Fault, t: f64, s: &Sensed, device: &Device) -> bool {
     use catalogue::Which;
+    let imu = match f.imu {
+        Which::Bar => s.bar,
+        Which::Base => s.base,
+    };
+    let on = f.on(t);
     match f.class {
-        FaultClass::ImuNonFinite | FaultClass::ImuImplausible => {
-            f.on(t)
-                && match f.imu {
-                    Which::Bar => s.bar.is_some(),
-                    Which::Base => s.base.is_some(),
-                }
-        }
+        // Between samples nothing shows; the rule acts on the first corrupt one.
+        FaultClass::ImuNonFinite | FaultClass::ImuImplausible => on && imu.is_some(),
         FaultClass::LoopStall => t >= f.end_s,
-        FaultClass::FsrShorted | FaultClass::RiderLetsGo => f.on(t) && s.volts.is_some(),
-        _ => f.on(t),
+        FaultClass::FsrShorted => {
+            on && s.volts.as_ref().and_then(|v| v.get(f.channel)).copied()
+                == Some(device.divider.supply_voltage)
+        }
+        FaultClass::RiderLetsGo => {
+            on && s
+                .volts
+                .as_ref()
+                .is_some_and(|v| v.iter().all(|&x| x == 0.0))
+        }
+        FaultClass::AdcStalled => on && s.volts.is_none(),
+        FaultClass::Estop => on && s.estop,
+        FaultClass::HeartbeatLost => {
+            on && s.remote_link == torso_core::controller::RemoteLink::Silent
+        }
+        _ => on,
     }
 }
 
@@ -336,6 +374,7 @@ pub fn run_session(
         seen: vec![None; n],
         detected: vec![None; n],
         distance: vec![(0.0, false); n],
+        cut: vec![false; n],
         oracle: Oracle::new(device, n),
         violations: Vec::new(),
         last: None,

@@ -106,6 +106,18 @@ impl Oracle {
         }
     }
 
+    /// Fault `i` no longer shows at `t`: a duty whose bound has not come yet is dropped (the
+    /// rule's clock starts again when it shows again). Returns whether it was dropped.
+    pub fn unseen(&mut self, i: usize, t: f64) -> bool {
+        match self.duties.get_mut(i) {
+            Some(slot) if slot.is_some_and(|d| t + EPS < d.due_s) => {
+                *slot = None;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// The loop did not step at `t` (a stall): nothing was commanded, nothing is checked.
     pub fn skipped(&mut self) {
         self.step += 1;
