@@ -75,3 +75,21 @@ fn the_report_is_the_same_whatever_the_thread_count() {
     let two = campaign(150_000, 4, None, Some(2));
     assert_eq!(one, two);
 }
+
+#[test]
+fn a_reset_while_one_fault_hides_another_is_judged_on_what_the_controller_saw() {
+    // Seed 1's session 2189 (found at 10⁸ steps): an FSR shorted, then the rider lets go for
+    // 1.8 s, which zeroes the shorted channel too; the rider's reset in that time is accepted
+    // (the short no longer shows), and the device may drive again after the dead-zone hold,
+    // though the short's scheduled end came later.
+    use torso_sim::ride::campaign::{draw_session, run_session};
+    let spec = CampaignSpec {
+        seed: 1,
+        ..CampaignSpec::default()
+    };
+    let (_, faults) = draw_session(&World::default(), &device(), &spec, 2189);
+    let classes: Vec<_> = faults.iter().map(|f| f.class).collect();
+    assert_eq!(classes, [FaultClass::FsrShorted, FaultClass::RiderLetsGo]);
+    let s = run_session(&World::default(), &device(), &spec, 2189);
+    assert!(s.violations.is_empty(), "{:#?}", s.violations);
+}

@@ -291,7 +291,24 @@ impl Brain for Faulty<'_> {
                 self.distance[i] = (0.0, self.pose_v.abs() < 0.01);
             }
         }
-        for v in self.oracle.check(t, s.reset, (o.v, o.w), &self.faults) {
+        // Still in what the controller is given: for the faults seen on every step, as it
+        // shows; for those seen only on some (a corrupt sample), while on.
+        let shows: Vec<bool> = self
+            .faults
+            .iter()
+            .map(|(f, _)| match f.class {
+                FaultClass::FsrShorted
+                | FaultClass::RiderLetsGo
+                | FaultClass::AdcStalled
+                | FaultClass::Estop
+                | FaultClass::HeartbeatLost => visible(f, t, &s, self.device),
+                _ => f.on(t),
+            })
+            .collect();
+        for v in self
+            .oracle
+            .check(t, s.reset, (o.v, o.w), &self.faults, &shows)
+        {
             let i = v
                 .fault
                 .as_ref()

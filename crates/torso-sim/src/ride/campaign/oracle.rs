@@ -124,13 +124,16 @@ impl Oracle {
     }
 
     /// Checks the command `(v, w)` of the step at `t` whose reset input was `reset`, under the
-    /// `faults` (with their expectations). Returns what broke.
+    /// `faults` (with their expectations) of which `shows` tells which are still in the inputs
+    /// (a latched stop may be released by a reset only once its fault is gone from them).
+    /// Returns what broke.
     pub fn check(
         &mut self,
         t: f64,
         reset: bool,
         (v, w): (f64, f64),
         faults: &[(Fault, Expect)],
+        shows: &[bool],
     ) -> Vec<Violation> {
         let mut out = Vec::new();
         let step = self.step;
@@ -212,7 +215,8 @@ impl Oracle {
                 }
                 continue;
             }
-            if latched && edge && t >= f.end_s {
+            let gone = !shows.get(i).copied().unwrap_or(f.on(t));
+            if latched && edge && gone {
                 d.released_at = Some(t);
                 if !zero {
                     fail("motion at the reset that released the stop".into(), Some(f));
@@ -302,8 +306,9 @@ mod tests {
                 o.seen(0, faults[0].1, t);
             }
             let reset = (t - reset_at).abs() < 1e-9;
+            let shows = [faults[0].0.on(t)];
             out.extend(
-                o.check(t, reset, (v(t), 0.0), &faults)
+                o.check(t, reset, (v(t), 0.0), &faults, &shows)
                     .into_iter()
                     .map(|x| x.rule),
             );
