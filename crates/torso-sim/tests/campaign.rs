@@ -93,3 +93,28 @@ fn a_reset_while_one_fault_hides_another_is_judged_on_what_the_controller_saw() 
     let s = run_session(&World::default(), &device(), &spec, 2189);
     assert!(s.violations.is_empty(), "{:#?}", s.violations);
 }
+
+#[test]
+fn each_rule_switched_off_shows_in_its_own_class() {
+    // The e-stop input never reaching the controller: violations under `estop`, and only there.
+    let spec = CampaignSpec {
+        steps: 200_000,
+        seed: 5,
+        classes: vec![FaultClass::Estop, FaultClass::ImuSilent],
+        mutation: Some(Mutation::IgnoreEstop),
+        ..CampaignSpec::default()
+    };
+    let r = run_campaign(&World::default(), &device(), &spec, None, &|_| {});
+    assert!(r.classes["estop"].violations > 0, "{}", r.table());
+    assert_eq!(r.classes["imu-silent"].violations, 0, "{}", r.table());
+    // A controller that does not see a fall: violations under `rider-falls`.
+    let spec = CampaignSpec {
+        steps: 200_000,
+        seed: 6,
+        classes: vec![FaultClass::RiderFalls],
+        mutation: Some(Mutation::Blind),
+        ..CampaignSpec::default()
+    };
+    let r = run_campaign(&World::default(), &device(), &spec, None, &|_| {});
+    assert!(r.classes["rider-falls"].violations > 0, "{}", r.table());
+}

@@ -63,7 +63,24 @@ pub(super) fn run(a: &RideArgs, world: &World, device: &Device) -> Result<()> {
     bar.finish_and_clear();
     let mut json = serde_json::to_value(&report).context("the campaign report as JSON")?;
     if let Some(o) = json.as_object_mut() {
-        o.insert("provenance".into(), provenance(a));
+        // The ride's provenance, without what a campaign does not use (riders, interfaces,
+        // tasks: it draws its own), with what it does.
+        let mut p = provenance(a);
+        if let Some(m) = p.as_object_mut() {
+            for key in ["riders", "interfaces", "tasks", "profile"] {
+                m.remove(key);
+            }
+            m.insert("steps".into(), a.steps.into());
+            m.insert(
+                "faults".into(),
+                spec.classes
+                    .iter()
+                    .map(|c| c.name())
+                    .collect::<Vec<_>>()
+                    .into(),
+            );
+        }
+        o.insert("provenance".into(), p);
     }
     let path = a.out.join("campaign.json");
     files::write_text(&path, &json.to_string())?;

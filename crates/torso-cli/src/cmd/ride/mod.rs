@@ -134,7 +134,8 @@ pub struct RideArgs {
     /// random, every control step checked by an oracle apart from the supervisor
     /// (campaign.json; exits with an error on a violation).
     #[arg(long, value_enum,
-          conflicts_with_all = ["compare", "replicates", "profile", "riders", "interface", "task"])]
+          conflicts_with_all = ["compare", "replicates", "profile", "riders", "interface", "task",
+                                "record"])]
     campaign: Option<CampaignArg>,
     /// Control steps the campaign checks in all.
     #[arg(long, default_value_t = 100_000_000, requires = "campaign",
@@ -293,7 +294,7 @@ fn command_without_out() -> Vec<String> {
 /// Where a ride's numbers come from, for `summary.json`: the seed, riders, interfaces and tasks,
 /// the files it read (the effective configuration and world are written beside it, `config.toml`
 /// and `world.toml`), torso's version and the command line (see [`command_without_out`]).
-fn provenance(a: &RideArgs) -> serde_json::Value {
+pub(crate) fn provenance(a: &RideArgs) -> serde_json::Value {
     let source = |p: Option<&Path>| {
         p.map_or(serde_json::Value::Null, |p| {
             serde_json::Value::String(p.display().to_string())

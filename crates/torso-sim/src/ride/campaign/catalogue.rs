@@ -14,10 +14,11 @@ use torso_core::bend::Quat;
 use torso_core::config::Device;
 use torso_core::controller::RemoteLink;
 
-/// A fall must be caught within this time of its onset (s). Assumed: the trunk model reaches
-/// the fall rate (200 °/s) within about 0.2–0.35 s of a fall's onset (measured on seeds 1–3);
-/// one second leaves room for slower falls, and SAF-3's angle limit (60°) is reached sooner.
-pub const FALL_DETECT_S: f64 = 1.0;
+/// A fall must be stopped within this time of its onset (s). Assumed: the trunk model's falls
+/// are caught 0.27 s after their onset (median) and at most 0.5 s (10⁸ campaign steps, seed 1;
+/// 0.46 s on seed 7); 0.75 s leaves room for the IMU link's gaps, and is what a slower fall than
+/// the model's would need to beat.
+pub const FALL_DETECT_S: f64 = 0.75;
 
 /// A kind of fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -42,7 +43,8 @@ pub enum FaultClass {
     FsrShorted,
     /// One FSR channel holds the value it had at the onset.
     FsrStuck,
-    /// One FSR channel's voltage drifts upward at 0.05 V/s and stays off.
+    /// One FSR channel's voltage drifts upward at 0.05 V/s (to at most 90 % of the supply: a
+    /// drifting sensor, not a shorted one) and stays off.
     FsrDrift,
     /// The ADC delivers no FSR sample at all.
     AdcStalled,
@@ -355,7 +357,8 @@ pub fn apply(f: &Fault, mem: &mut Memory, t: f64, device: &Device, s: &mut Sense
                     FaultClass::FsrOpen => 0.0,
                     FaultClass::FsrShorted => vs,
                     FaultClass::FsrStuck => *mem.stuck.get_or_insert(*x),
-                    _ => (*x + 0.05 * (t - f.onset_s)).min(vs),
+                    // A drifting sensor, not a shorted one: it stops short of saturation.
+                    _ => (*x + 0.05 * (t - f.onset_s)).min(0.9 * vs),
                 };
             }
         }

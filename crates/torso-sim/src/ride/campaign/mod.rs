@@ -86,11 +86,14 @@ impl Default for CampaignSpec {
 /// A broken controller, to show the oracle catches what the rules are there for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mutation {
-    /// The controller never sees the faults (its rules are as good as switched off): the
-    /// oracle still judges the faulted inputs.
+    /// The controller never sees the faults (its rules are as good as switched off; a falling
+    /// rider's bar IMU shows the bend from before the fall): the oracle still judges the
+    /// faulted inputs.
     Blind,
     /// The command is scaled by 1.5 after the supervisor (the limits switched off).
     Unlimited,
+    /// The e-stop input never reaches the controller (SAF-7 switched off).
+    IgnoreEstop,
 }
 
 /// One session's faults and what came of them.
@@ -98,7 +101,8 @@ pub enum Mutation {
 pub struct FaultOutcome {
     /// The fault.
     pub fault: Fault,
-    /// Its onset came before the session ended.
+    /// It showed in the inputs of a step the controller ran (its onset came before the session
+    /// ended, and it reached the controller).
     pub injected: bool,
     /// The controller went to a stop (stopping, fault, e-stop) while it was on or, for a
     /// fault that must stop the device, after it was seen; for a lost contact, it reported
@@ -195,6 +199,13 @@ struct Faulty<'a> {
     mutation: Option<Mutation>,
     pose_v: f64,
     last_t: f64,
+    /// The last bar sample before a fall (for the `Blind` mutation).
+    before_fall: Option<torso_core::bend::Quat>,
+    /// The newest bar and base samples given to the controller (for the oracle's bend).
+    bar_base: (
+        Option<torso_core::bend::Quat>,
+        Option<torso_core::bend::Quat>,
+    ),
 }
 
 impl Faulty<'_> {
@@ -253,10 +264,23 @@ impl Brain for Faulty<'_> {
                 self.seen[i] = None;
             }
         }
-        let given = if self.mutation == Some(Mutation::Blind) {
-            &clean
-        } else {
-            &s
+        let falling = self
+            .faults
+            .iter()
+            .any(|(f, _)| f.class == FaultClass::RiderFalls && t >= f.onset_s);
+        if !falling && clean.bar.is_some() {
+            self.before_fall = clean.bar;
+        }
+        let mut blind = clean.clone();
+        if falling && blind.bar.is_some() {
+            blind.bar = self.before_fall;
+        }
+        let mut deaf = s.clone();
+        deaf.estop = false;
+        let given = match self.mutation {
+            Some(Mutation::Blind) => &blind,
+            Some(Mutation::IgnoreEstop) => &deaf,
+            _ => &s,
         };
         let inp = Inputs {
             fsr_volts: given.volts.as_deref(),
@@ -305,9 +329,22 @@ impl Brain for Faulty<'_> {
                 _ => f.on(t),
             })
             .collect();
+        if s.bar.is_some() {
+            self.bar_base.0 = s.bar;
+        }
+        if s.base.is_some() {
+            self.bar_base.1 = s.base;
+        }
+        let theta = match self.bar_base {
+            (Some(bar), Some(base)) if bar.is_finite() && base.is_finite() => {
+                Some(self.device.bend.raw_bend_rad(base, bar))
+            }
+            _ => None,
+        };
+        self.oracle.bend(t, theta);
         for v in self
             .oracle
-            .check(t, s.reset, (o.v, o.w), &self.faults, &shows)
+            .check(t, (s.reset, s.estop), (o.v, o.w), &self.faults, &shows)
         {
             let i = v
                 .fault
@@ -398,14 +435,17 @@ pub fn run_session(
         mutation: spec.mutation,
         pose_v: 0.0,
         last_t: 0.0,
+        bar_base: (None, None),
+        before_fall: None,
     };
-    let ride = run_with(&w, device, &session, None, Some(&mut brain));
-    let end = ride.rows.last().map_or(0.0, |r| r.t);
+    run_with(&w, device, &session, None, Some(&mut brain));
     let outcomes = faults
         .into_iter()
         .enumerate()
         .map(|(i, fault)| {
-            let injected = brain.seen[i].is_some() || fault.onset_s <= end;
+            // Injected: it showed in what the controller was given (a corrupt sample that
+            // never came, or a lost contact inside a stalled loop, never reached it).
+            let injected = brain.seen[i].is_some();
             let latency_s = brain.detected[i];
             FaultOutcome {
                 injected,

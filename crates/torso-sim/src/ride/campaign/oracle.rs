@@ -61,6 +61,11 @@ pub struct Oracle {
     arm_time: f64,
     prev: Option<(f64, f64, f64)>,
     prev_reset: bool,
+    fall_angle: f64,
+    fall_rate: f64,
+    /// The bend the inputs show (rad, before any neutral offset) over the last 0.3 s:
+    /// `(t, θ)`, newest last.
+    bends: Vec<(f64, f64)>,
     duties: Vec<Option<Duty>>,
     step: u64,
     /// Control steps checked.
@@ -82,6 +87,9 @@ impl Oracle {
             arm_time: s.arm_time_s,
             prev: None,
             prev_reset: false,
+            fall_angle: s.fall_angle_rad,
+            fall_rate: s.fall_rate_radps,
+            bends: Vec::new(),
             duties: vec![None; faults],
             step: 0,
             checked: 0,
@@ -123,6 +131,32 @@ impl Oracle {
         self.step += 1;
     }
 
+    /// The bend the step's IMU inputs show at `t` (the newest of each, paired; `None` when one
+    /// is missing or not finite).
+    pub fn bend(&mut self, t: f64, theta: Option<f64>) {
+        if let Some(th) = theta.filter(|x| x.is_finite()) {
+            self.bends.push((t, th));
+        }
+        self.bends.retain(|&(at, _)| t - at <= 0.3);
+    }
+
+    /// Whether the inputs give a cause to stop at once other than the e-stop: a bend within
+    /// 15° of the fall angle (a neutral offset may lie between), or one that changed at half
+    /// the fall rate or more over at least 5 ms within the last 0.3 s (SAF-3 measures it over
+    /// its own window; this asks less, so it never flags a stop SAF-3 may make).
+    fn fall_in_inputs(&self) -> bool {
+        let near = self
+            .bends
+            .iter()
+            .any(|&(_, th)| th.abs() >= self.fall_angle - 15f64.to_radians());
+        let fast = self.bends.iter().enumerate().any(|(i, &(a, x))| {
+            self.bends[i + 1..]
+                .iter()
+                .any(|&(b, y)| b - a >= 0.005 && (y - x).abs() / (b - a) >= 0.5 * self.fall_rate)
+        });
+        near || fast
+    }
+
     /// Checks the command `(v, w)` of the step at `t` whose reset input was `reset`, under the
     /// `faults` (with their expectations) of which `shows` tells which are still in the inputs
     /// (a latched stop may be released by a reset only once its fault is gone from them).
@@ -130,11 +164,15 @@ impl Oracle {
     pub fn check(
         &mut self,
         t: f64,
-        reset: bool,
+        (reset, estop): (bool, bool),
         (v, w): (f64, f64),
         faults: &[(Fault, Expect)],
         shows: &[bool],
     ) -> Vec<Violation> {
+        let falling = faults
+            .iter()
+            .any(|(f, _)| f.class == super::catalogue::FaultClass::RiderFalls && t >= f.onset_s);
+        let at_once_ok = estop || falling || self.fall_in_inputs();
         let mut out = Vec::new();
         let step = self.step;
         let mut fail = |rule: String, fault: Option<&Fault>| {
@@ -158,7 +196,7 @@ impl Oracle {
                 if v.abs() > pv.abs() + EPS || w.abs() > pw.abs() + EPS {
                     fail(format!("speed rose on an overrun step of {dt:.3} s"), None);
                 }
-            } else if !zero {
+            } else {
                 let dt = dt.max(self.period);
                 let need = |a: f64, b: f64, up: f64, down: f64| {
                     if a * b >= 0.0 {
@@ -171,13 +209,24 @@ impl Oracle {
                         a.abs() / down + b.abs() / up
                     }
                 };
-                if need(pv, v, self.accel, self.decel) > dt + 1e-6 {
+                let too_fast = need(pv, v, self.accel, self.decel) > dt + 1e-6
+                    || need(pw, w, self.ang, self.ang) > dt + 1e-6;
+                if too_fast && zero {
+                    // An emergency stop: SAF-9 allows it for SAF-3 and SAF-7 only.
+                    if !at_once_ok {
+                        fail(
+                            format!(
+                                "stopped at once from ({pv:.4}, {pw:.4}) without an e-stop input or a fall in the inputs"
+                            ),
+                            None,
+                        );
+                    }
+                } else if need(pv, v, self.accel, self.decel) > dt + 1e-6 {
                     fail(
                         format!("linear speed {pv:.4} -> {v:.4} m/s in {dt:.3} s"),
                         None,
                     );
-                }
-                if need(pw, w, self.ang, self.ang) > dt + 1e-6 {
+                } else if need(pw, w, self.ang, self.ang) > dt + 1e-6 {
                     fail(
                         format!("angular speed {pw:.4} -> {w:.4} rad/s in {dt:.3} s"),
                         None,
@@ -296,6 +345,9 @@ mod tests {
     /// Drives the oracle with commands `v(t)` at 100 Hz from 0 to `until`, the reset pressed
     /// at `reset_at` (one step), fault 0 seen at its onset. Returns the rules broken.
     fn drive(f: (Fault, Expect), until: f64, reset_at: f64, v: impl Fn(f64) -> f64) -> Vec<String> {
+        let estop = f.0.class == FaultClass::Estop;
+        let (a, b) = (f.0.onset_s, f.0.end_s);
+        let estop_at = move |t: f64| estop && t >= a && t < b;
         let d = device();
         let mut o = Oracle::new(&d, 1);
         let faults = [f];
@@ -308,7 +360,7 @@ mod tests {
             let reset = (t - reset_at).abs() < 1e-9;
             let shows = [faults[0].0.on(t)];
             out.extend(
-                o.check(t, reset, (v(t), 0.0), &faults, &shows)
+                o.check(t, (reset, estop_at(t)), (v(t), 0.0), &faults, &shows)
                     .into_iter()
                     .map(|x| x.rule),
             );
@@ -404,8 +456,15 @@ mod tests {
             broken.iter().any(|r| r.starts_with("linear speed")),
             "{broken:?}"
         );
-        // An exact zero at once is an emergency stop, not a violation.
-        let ok = drive(f, 2.0, 10.0, |t| if t < 1.0 { 0.6 * t } else { 0.0 });
+        // An exact zero at once with calm inputs and no e-stop is not allowed either (SAF-9).
+        let abrupt = drive(f, 2.0, 10.0, |t| if t < 1.0 { 0.6 * t } else { 0.0 });
+        assert!(
+            abrupt.iter().any(|r| r.starts_with("stopped at once")),
+            "{abrupt:?}"
+        );
+        // With the e-stop pressed it is the rule.
+        let e = fault(FaultClass::Estop, 1.0, 1.5);
+        let ok = drive(e, 2.0, 10.0, |t| if t < 1.0 { 0.6 * t } else { 0.0 });
         assert_eq!(ok, Vec::<String>::new());
     }
 }

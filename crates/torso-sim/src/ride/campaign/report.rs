@@ -39,7 +39,7 @@ impl Quantiles {
 /// One fault class's row.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClassReport {
-    /// Faults whose onset came within a session.
+    /// Faults that showed in the inputs of a step the controller ran.
     pub injected: u64,
     /// Of those, detected (the controller stopped the device while it was on, or after it for
     /// a fault the rules must stop for).
@@ -161,7 +161,7 @@ impl CampaignReport {
             "fault",
             "stop?",
             "injected",
-            "detected",
+            "stopped",
             "latency p50/p99/max s",
             "stop m p50/max",
             "violations"
