@@ -670,3 +670,19 @@ fn a_ride_without_session_files_leaves_no_stale_runs_file() {
     );
     assert!(!out.join("sessions").exists());
 }
+
+#[test]
+fn a_campaign_session_reruns_by_its_index() {
+    // Seed 1's session 2189: a shorted FSR hidden by a lost contact (the oracle once misjudged
+    // it); rerun alone, the same draw and no violation.
+    let o = torso(&["ride", "--campaign", "faults", "--session", "2189"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains("rider P19, path task"), "{out}");
+    assert!(
+        out.contains("fsr-shorted (FSR channel 4) from 60.34 s"),
+        "{out}"
+    );
+    assert!(out.contains("rider-lets-go from 61.95 s"), "{out}");
+    assert!(out.contains("no violation"), "{out}");
+}

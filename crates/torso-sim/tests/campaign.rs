@@ -118,3 +118,18 @@ fn each_rule_switched_off_shows_in_its_own_class() {
     let r = run_campaign(&World::default(), &device(), &spec, None, &|_| {});
     assert!(r.classes["rider-falls"].violations > 0, "{}", r.table());
 }
+
+#[test]
+fn the_report_lists_every_fault_with_where_and_when() {
+    let r = campaign(100_000, 7, None, None);
+    let per_class: u64 = r.classes.values().map(|c| c.injected).sum();
+    let injected = r.faults.iter().filter(|f| f.outcome.injected).count() as u64;
+    assert_eq!(per_class, injected);
+    assert!(r.faults.iter().all(|f| f.session < r.sessions));
+    let json = serde_json::to_value(&r).expect("JSON");
+    let first = &json["faults"][0];
+    assert!(
+        first["fault"]["onset_s"].is_f64() && first["stopped"].is_boolean(),
+        "{first}"
+    );
+}

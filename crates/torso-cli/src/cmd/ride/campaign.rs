@@ -9,7 +9,9 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use torso_core::config::Device;
 use torso_sim::ride::World;
-use torso_sim::ride::campaign::{CampaignSpec, FaultClass, run_campaign};
+use torso_sim::ride::campaign::{
+    CampaignSpec, FaultClass, draw_session, run_campaign, run_session,
+};
 
 /// The fault classes of `--faults` (comma-separated names; empty: all).
 pub(super) fn classes(list: Option<&str>) -> Result<Vec<FaultClass>> {
@@ -41,6 +43,9 @@ pub(super) fn run(a: &RideArgs, world: &World, device: &Device) -> Result<()> {
         classes: classes(a.faults.as_deref())?,
         ..CampaignSpec::default()
     };
+    if let Some(index) = a.session {
+        return one_session(a, world, device, &spec, index);
+    }
     files::prepare_out(&a.out)?;
     let bar = if a.steps >= 100_000 {
         ProgressBar::with_draw_target(Some(a.steps), ProgressDrawTarget::stderr())
@@ -103,6 +108,81 @@ pub(super) fn run(a: &RideArgs, world: &World, device: &Device) -> Result<()> {
                 .map_or("", |f| f.violation.rule.as_str()),
             path.display()
         );
+    }
+    Ok(())
+}
+
+/// `--session N`: reruns one session (the same draw as in the campaign) and shows it.
+fn one_session(
+    a: &RideArgs,
+    world: &World,
+    device: &Device,
+    spec: &CampaignSpec,
+    index: usize,
+) -> Result<()> {
+    let (session, _) = draw_session(world, device, spec, index);
+    let out = run_session(world, device, spec, index);
+    let json = serde_json::json!({
+        "session": index,
+        "seed": spec.seed,
+        "rider": session.traits.id,
+        "task": session.task.name(),
+        "steps": out.steps,
+        "faults": out.faults,
+        "violations": out.violations.iter().map(|(_, v)| v).collect::<Vec<_>>(),
+    });
+    match a.format {
+        Format::Json => println!("{json}"),
+        Format::Table => {
+            println!(
+                "session {index} (seed {}): rider {}, {} task, {} control steps checked",
+                spec.seed,
+                session.traits.id,
+                session.task.name(),
+                out.steps
+            );
+            for f in &out.faults {
+                let ff = &f.fault;
+                let end = if ff.end_s.is_finite() {
+                    format!("{:.2} s", ff.end_s)
+                } else {
+                    "the end".into()
+                };
+                let name = ff.class.name();
+                let what = if name.starts_with("imu-") {
+                    format!(" ({:?} IMU)", ff.imu).to_lowercase()
+                } else if name.starts_with("fsr-") {
+                    format!(" (FSR channel {})", ff.channel + 1)
+                } else {
+                    String::new()
+                };
+                println!(
+                    "  {name}{what} from {:.2} s to {end}: {}{}",
+                    ff.onset_s,
+                    if !f.injected {
+                        "never reached the controller".to_string()
+                    } else if let Some(l) = f.latency_s {
+                        format!("stopped {l:.3} s after it showed")
+                    } else {
+                        "no stop".to_string()
+                    },
+                    f.stop_distance_m
+                        .map_or(String::new(), |d| format!(", {d:.3} m to standstill"))
+                );
+            }
+            for (_, v) in &out.violations {
+                println!(
+                    "  violation at t = {:.2} s (step {}): {}",
+                    v.t, v.step, v.rule
+                );
+            }
+            if out.violations.is_empty() {
+                println!("  no violation");
+            }
+        }
+    }
+    if !out.violations.is_empty() {
+        bail!("session {index}: {} violations", out.violations.len());
     }
     Ok(())
 }

@@ -147,6 +147,10 @@ pub struct RideArgs {
     /// rider-falls, rider-lets-go, random-button.
     #[arg(long, value_name = "LIST", requires = "campaign")]
     faults: Option<String>,
+    /// Rerun one session of the campaign (its index in campaign.json) and show its faults,
+    /// what came of them and any violation.
+    #[arg(long, value_name = "N", requires = "campaign")]
+    session: Option<usize>,
     /// Threads for the campaign (the machine's cores when omitted; the report is the same).
     #[arg(long, requires = "campaign", value_parser = clap::value_parser!(u64).range(1..=256))]
     threads: Option<u64>,

@@ -186,6 +186,15 @@ pub enum Expect {
     },
 }
 
+/// A number as itself, or `null` when not finite (JSON has no infinity).
+fn finite_or_null<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if x.is_finite() {
+        s.serialize_f64(*x)
+    } else {
+        s.serialize_none()
+    }
+}
+
 /// Which IMU a fault hits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -203,7 +212,8 @@ pub struct Fault {
     pub class: FaultClass,
     /// Session time of its onset (s).
     pub onset_s: f64,
-    /// Session time it ends (s; infinite for a fault that stays).
+    /// Session time it ends (s; infinite for a fault that stays, `null` in JSON).
+    #[serde(serialize_with = "finite_or_null")]
     pub end_s: f64,
     /// The IMU it hits (IMU classes).
     pub imu: Which,

@@ -97,7 +97,7 @@ pub enum Mutation {
 }
 
 /// One session's faults and what came of them.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct FaultOutcome {
     /// The fault.
     pub fault: Fault,
@@ -106,7 +106,8 @@ pub struct FaultOutcome {
     pub injected: bool,
     /// The controller went to a stop (stopping, fault, e-stop) while it was on or, for a
     /// fault that must stop the device, after it was seen; for a lost contact, it reported
-    /// no contact (SAF-6 zeroes the command without a state of its own).
+    /// no contact (SAF-6 zeroes the command without a state of its own). `stopped` in JSON.
+    #[serde(rename = "stopped")]
     pub detected: bool,
     /// From the fault being seen in the inputs to its detection (s).
     pub latency_s: Option<f64>,

@@ -41,8 +41,9 @@ impl Quantiles {
 pub struct ClassReport {
     /// Faults that showed in the inputs of a step the controller ran.
     pub injected: u64,
-    /// Of those, detected (the controller stopped the device while it was on, or after it for
-    /// a fault the rules must stop for).
+    /// Of those, stopped for (the controller stopped the device while it was on, or after it
+    /// for a fault the rules must stop for). `stopped` in JSON.
+    #[serde(rename = "stopped")]
     pub detected: u64,
     /// Whether the rules are required to stop the device for it.
     pub must_stop: bool,
@@ -65,6 +66,18 @@ pub struct Found {
     pub violation: Violation,
 }
 
+/// One fault of the campaign, where and when, and what came of it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaultRecord {
+    /// The campaign session (`torso ride --campaign faults --session N` reruns it).
+    pub session: usize,
+    /// The fault and its outcome.
+    #[serde(flatten)]
+    pub outcome: super::FaultOutcome,
+    /// Its onset came while the rider drives (else while they calibrate and arm).
+    pub while_driving: bool,
+}
+
 /// The whole report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CampaignReport {
@@ -80,6 +93,8 @@ pub struct CampaignReport {
     pub violations: Vec<Found>,
     /// Violations in all.
     pub violation_count: u64,
+    /// Every fault drawn, in session order.
+    pub faults: Vec<FaultRecord>,
 }
 
 impl CampaignReport {
@@ -144,7 +159,18 @@ impl CampaignReport {
                 },
             );
         }
+        let faults = sessions
+            .iter()
+            .flat_map(|s| {
+                s.faults.iter().map(move |f| FaultRecord {
+                    session: s.index,
+                    outcome: f.clone(),
+                    while_driving: f.fault.onset_s >= super::DRIVE_FROM_S,
+                })
+            })
+            .collect();
         CampaignReport {
+            faults,
             seed: spec.seed,
             steps: sessions.iter().map(|s| s.steps).sum(),
             sessions: sessions.len(),
