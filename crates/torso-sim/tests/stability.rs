@@ -161,3 +161,63 @@ fn a_rider_with_a_5_degree_margin_weaves_and_the_check_sees_it() {
         "ω RMS {rms:.3}, autocorrelation {peak:.2}"
     );
 }
+
+/// The long straight with its line 0.3 m to the left of the start: a disturbance every rider
+/// must deal with. Returns `ω` RMS and the autocorrelation peak from 25 m to 55 m (after the
+/// correction, if any), and the largest lateral error there.
+fn ride_disturbed(w: &World, rider: usize, iface: Interface) -> (f64, f64, f64) {
+    let mut w = w.clone();
+    w.tasks.stop_offset_m = 0.3;
+    let d = device(SmoothingMode::Ema);
+    let spec = SessionSpec {
+        traits: Traits::draw(&w, 1, rider),
+        interface: iface,
+        task: Task::Stop,
+        seed: 1,
+    };
+    let s = run(&w, &d, &spec, None);
+    assert!(s.abandoned.is_none(), "{:?}", s.abandoned);
+    let late: Vec<f64> = s
+        .rows
+        .iter()
+        .filter(|r| r.x > 25.0 && r.x < 55.0 && r.v > 0.1)
+        .map(|r| r.w)
+        .collect();
+    assert!(late.len() > 2000, "{} rows", late.len());
+    let (rms, peak) = rms_and_periodicity(&late, 1.0 / d.rate_hz);
+    let y = s
+        .rows
+        .iter()
+        .filter(|r| r.x > 25.0 && r.x < 55.0)
+        .map(|r| (r.y - 0.3).abs())
+        .fold(0.0, f64::max);
+    (rms, peak, y)
+}
+
+#[test]
+fn a_disturbed_long_straight_shows_no_sustained_oscillation_and_a_low_margin_weaves() {
+    // Measured (seed 1, riders 0–3): default margins ω RMS ≤ 0.031 rad/s, autocorrelation
+    // ≤ 0.29; a 5° margin 0.13–0.22 rad/s or 0.42–0.81. Not asserted, a finding (issue 17):
+    // three of the four torso riders never steer back to the line (ω RMS 0.000, still
+    // 0.24–0.30 m off after 25 m): a 0.3 m error does not get their corrections past the
+    // mapping's no-turn band and the rider's "stable" test.
+    for rider in 0..4 {
+        for iface in [Interface::Torso, Interface::Joystick] {
+            let (rms, peak, y) = ride_disturbed(&long_straight(None), rider, iface);
+            let what = format!("rider {rider} {}", iface.name());
+            eprintln!("{what}: ω RMS {rms:.3} rad/s, autocorrelation {peak:.2}, {y:.2} m off");
+            assert!(
+                rms < 0.1 && peak < 0.5,
+                "{what}: ω RMS {rms:.3}, autocorrelation {peak:.2}"
+            );
+        }
+    }
+    for iface in [Interface::Torso, Interface::Joystick] {
+        let (rms, peak, _) = ride_disturbed(&long_straight(Some(5.0)), 0, iface);
+        assert!(
+            rms > 0.1 || peak > 0.5,
+            "5° {}: ω RMS {rms:.3}, {peak:.2}",
+            iface.name()
+        );
+    }
+}

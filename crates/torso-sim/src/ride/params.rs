@@ -449,6 +449,10 @@ pub struct TaskParams {
     pub stop_line_m: f64,
     /// Stop trials per rider. Assumed.
     pub stop_trials: u32,
+    /// Lateral offset of the stop task's line from where the device starts (m; left
+    /// positive): 0, as in the paper; a disturbance the rider must correct (the stability
+    /// tests use it).
+    pub stop_offset_m: f64,
     /// Time the device must be at rest before a stop trial is scored (s). Assumed.
     pub settle_s: f64,
     /// Longest time a session may take before it is abandoned (s). Assumed.
@@ -474,6 +478,7 @@ impl Default for TaskParams {
             box_bend_deg_per_kg: 0.4,
             stop_line_m: 6.0,
             stop_trials: 3,
+            stop_offset_m: 0.0,
             settle_s: 1.0,
             timeout_s: 900.0,
             drift_duration_s: 1200.0,
@@ -785,6 +790,9 @@ impl World {
         c.non_negative("box_kg", k.box_kg)?;
         c.non_negative("box_bend_deg_per_kg", k.box_bend_deg_per_kg)?;
         c.positive("stop_line_m", k.stop_line_m)?;
+        if !(k.stop_offset_m.is_finite() && k.stop_offset_m.abs() <= 2.0) {
+            return Err(c.err("stop_offset_m", "an offset within ±2 m", k.stop_offset_m));
+        }
         if !(1..=50).contains(&k.stop_trials) {
             return Err(c.err("stop_trials", "1 to 50 trials", k.stop_trials));
         }

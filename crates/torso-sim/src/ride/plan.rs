@@ -114,7 +114,11 @@ pub(crate) fn plan(world: &World, device: &Device, spec: &SessionSpec, calibrate
                     format!("stop{trial}"),
                     Leg::Follow {
                         guide: guide(
-                            straight((0.0, 0.0, 0.0), line + k.runout_m + 2.0, spacing),
+                            straight(
+                                (0.0, k.stop_offset_m, 0.0),
+                                line + k.runout_m + 2.0,
+                                spacing,
+                            ),
                             fast,
                             Some(line),
                         ),
