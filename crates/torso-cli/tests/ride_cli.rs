@@ -686,3 +686,36 @@ fn a_campaign_session_reruns_by_its_index() {
     assert!(out.contains("rider-lets-go from 61.95 s"), "{out}");
     assert!(out.contains("no violation"), "{out}");
 }
+
+#[test]
+fn a_campaign_session_written_as_frames_replays_through_the_controller_again() {
+    // Session 5: an FSR shorted from 66.65 s, SAF-5 0.06 s after it showed; `torso replay`
+    // over the frames the controller was given latches the same fault at the same time.
+    let d = tempfile::tempdir().expect("tmp");
+    let frames = d.path().join("s5.csv").to_string_lossy().into_owned();
+    let o = torso(&[
+        "ride",
+        "--campaign",
+        "faults",
+        "--session",
+        "5",
+        "--frames",
+        &frames,
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("fsr-shorted (FSR channel 1) from 66.65 s"));
+    assert!(
+        text(&o.stderr).contains("18788 steps"),
+        "{}",
+        text(&o.stderr)
+    );
+    let out = d.path().join("out.csv").to_string_lossy().into_owned();
+    let r = torso(&["replay", "--input", &frames, "--output", &out]);
+    assert!(r.status.success(), "{}", text(&r.stderr));
+    let said = text(&r.stdout) + &text(&r.stderr);
+    assert!(
+        said.contains("t=66.71 (row 6672): fault SAF-5 latched"),
+        "{said}"
+    );
+    assert!(said.contains("replayed 18788 rows"), "{said}");
+}

@@ -54,6 +54,50 @@ impl Frame {
     }
 }
 
+/// The frame CSV's text for `frames` with `n_fsr` FSR channels: the header, then a row per
+/// frame; a source without a sample that step gets empty cells, levels are `0`/`1`, numbers
+/// are written exactly (`NaN`, `inf` as such), so [`FrameReader`] reads back the same inputs.
+/// `remote_link` and `calibrate` are not columns and are not written.
+pub fn to_csv(frames: &[Frame], n_fsr: usize) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("t");
+    for i in 1..=n_fsr {
+        let _ = write!(s, ",fsr{i}");
+    }
+    s.push_str(",bar_qw,bar_qx,bar_qy,bar_qz,base_qw,base_qx,base_qy,base_qz,button,estop,reset\n");
+    let q = |s: &mut String, q: Option<Quat>| match q {
+        Some(q) => {
+            let _ = write!(s, ",{},{},{},{}", q.w, q.x, q.y, q.z);
+        }
+        None => s.push_str(",,,,"),
+    };
+    for f in frames {
+        let _ = write!(s, "{}", f.t);
+        match &f.fsr {
+            Some(v) => {
+                for x in v.iter() {
+                    let _ = write!(s, ",{x}");
+                }
+            }
+            None => {
+                for _ in 0..n_fsr {
+                    s.push(',');
+                }
+            }
+        }
+        q(&mut s, f.bar);
+        q(&mut s, f.base);
+        let _ = writeln!(
+            s,
+            ",{},{},{}",
+            u8::from(f.button),
+            u8::from(f.estop),
+            u8::from(f.reset)
+        );
+    }
+    s
+}
+
 /// A malformed frame file.
 #[derive(Debug, thiserror::Error)]
 pub enum FrameError {
@@ -358,6 +402,51 @@ mod tests {
     use super::*;
 
     const HEAD: &str = "t,fsr1,fsr2,bar_qw,bar_qx,bar_qy,bar_qz,base_qw,base_qx,base_qy,base_qz,button,estop,reset\n";
+
+    #[test]
+    fn frames_written_read_back_the_same() {
+        let q = Quat {
+            w: 0.9,
+            x: f64::NAN,
+            y: 0.1 + 0.2,
+            z: f64::INFINITY,
+        };
+        let frames = [
+            Frame {
+                t: 0.01,
+                fsr: torso_core::Channels::from_slice(&[0.1, 1.0 / 3.0]).ok(),
+                bar: Some(q),
+                base: None,
+                button: true,
+                ..Frame::default()
+            },
+            Frame {
+                t: 0.02,
+                fsr: None,
+                bar: None,
+                base: Some(Quat::IDENTITY),
+                estop: true,
+                reset: true,
+                ..Frame::default()
+            },
+        ];
+        let text = to_csv(&frames, 2);
+        let back: Vec<Frame> = FrameReader::new(text.as_bytes(), Path::new("f.csv"), 2)
+            .unwrap()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!(back[0].fsr, frames[0].fsr);
+        let b = back[0].bar.unwrap();
+        assert!(b.x.is_nan() && b.z == f64::INFINITY && b.y == 0.1 + 0.2 && b.w == 0.9);
+        assert_eq!((back[0].base, back[0].button), (None, true));
+        assert_eq!((back[1].fsr.clone(), back[1].bar), (None, None));
+        assert_eq!(back[1].base, Some(Quat::IDENTITY));
+        assert_eq!(
+            (back[1].estop, back[1].reset, back[1].t),
+            (true, true, 0.02)
+        );
+    }
 
     fn read(body: &str) -> Vec<Result<Frame, FrameError>> {
         let text = format!("{HEAD}{body}");

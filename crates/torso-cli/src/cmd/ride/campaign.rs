@@ -8,9 +8,10 @@ use crate::inputs::Format;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use torso_core::config::Device;
+use torso_runtime::frames::{Frame, to_csv};
 use torso_sim::ride::World;
 use torso_sim::ride::campaign::{
-    CampaignSpec, FaultClass, draw_session, run_campaign, run_session,
+    CampaignSpec, FaultClass, draw_session, record_session, run_campaign, run_session,
 };
 
 /// The fault classes of `--faults` (comma-separated names; empty: all).
@@ -121,7 +122,46 @@ fn one_session(
     index: usize,
 ) -> Result<()> {
     let (session, _) = draw_session(world, device, spec, index);
-    let out = run_session(world, device, spec, index);
+    let out = match &a.frames {
+        None => run_session(world, device, spec, index),
+        Some(path) => {
+            let (out, steps) = record_session(world, device, spec, index);
+            let frames: Vec<Frame> = steps
+                .iter()
+                .map(|s| Frame {
+                    t: s.t,
+                    fsr: s
+                        .given
+                        .volts
+                        .as_deref()
+                        .and_then(|v| torso_core::Channels::from_slice(v).ok()),
+                    bar: s.given.bar,
+                    base: s.given.base,
+                    button: s.given.button,
+                    estop: s.given.estop,
+                    reset: s.given.reset,
+                    ..Frame::default()
+                })
+                .collect();
+            files::write_text(path, &to_csv(&frames, device.fsr_count()))?;
+            eprintln!(
+                "wrote {} ({} steps as the controller had them; `torso replay --input {} --output OUT.csv` runs them again{})",
+                path.display(),
+                frames.len(),
+                path.display(),
+                if out
+                    .faults
+                    .iter()
+                    .any(|f| f.fault.class == FaultClass::HeartbeatLost)
+                {
+                    "; the heartbeat's loss is not a frames column and is not in it"
+                } else {
+                    ""
+                }
+            );
+            out
+        }
+    };
     let json = serde_json::json!({
         "session": index,
         "seed": spec.seed,

@@ -151,6 +151,10 @@ pub struct RideArgs {
     /// what came of them and any violation.
     #[arg(long, value_name = "N", requires = "campaign")]
     session: Option<usize>,
+    /// With --session: write the inputs the controller was given, step by step, as a frames
+    /// CSV that `torso replay` runs through the controller again.
+    #[arg(long, value_name = "FILE.csv", requires = "session")]
+    frames: Option<PathBuf>,
     /// Threads for the campaign (the machine's cores when omitted; the report is the same).
     #[arg(long, requires = "campaign", value_parser = clap::value_parser!(u64).range(1..=256))]
     threads: Option<u64>,

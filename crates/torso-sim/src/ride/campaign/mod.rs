@@ -30,14 +30,14 @@ pub mod catalogue;
 pub mod oracle;
 pub mod report;
 
-pub use catalogue::{Expect, Fault, FaultClass};
+pub use catalogue::{Expect, Fault, FaultClass, Sensed};
 pub use oracle::{Oracle, Violation};
 pub use report::{CampaignReport, ClassReport};
 
 use super::rng::Rng;
 use super::session::{Brain, SessionSpec, Task, run_with};
 use super::{Interface, Traits, World};
-use catalogue::{Memory, Sensed, apply, stalls};
+use catalogue::{Memory, apply, stalls};
 use rayon::prelude::*;
 use torso_core::config::Device;
 use torso_core::controller::{Controller, Inputs, Output};
@@ -200,6 +200,8 @@ struct Faulty<'a> {
     mutation: Option<Mutation>,
     pose_v: f64,
     last_t: f64,
+    /// Every step's inputs as given to the controller and its command, when recording.
+    record: Option<Vec<Step>>,
     /// The last bar sample before a fall (for the `Blind` mutation).
     before_fall: Option<torso_core::bend::Quat>,
     /// The newest bar and base samples given to the controller (for the oracle's bend).
@@ -294,6 +296,13 @@ impl Brain for Faulty<'_> {
             ..*inputs
         };
         let mut o = self.ctl.step(&inp, t);
+        if let Some(r) = self.record.as_mut() {
+            r.push(Step {
+                t,
+                given: given.clone(),
+                command: (o.v, o.w),
+            });
+        }
         if self.mutation == Some(Mutation::Unlimited) {
             o.v *= 1.5;
             o.w *= 1.5;
@@ -397,6 +406,18 @@ fn visible(f: &Fault, t: f64, s: &Sensed, device: &Device) -> bool {
     }
 }
 
+/// One control step as the controller had it: the inputs it was given and its command (for
+/// writing a session out as frames that `torso replay` runs through the controller again).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// Session time (s).
+    pub t: f64,
+    /// The inputs given to `Controller::step` (faults applied).
+    pub given: Sensed,
+    /// The command that came out `(v, w)`.
+    pub command: (f64, f64),
+}
+
 /// Runs session `index` of the campaign.
 pub fn run_session(
     world: &World,
@@ -404,6 +425,26 @@ pub fn run_session(
     spec: &CampaignSpec,
     index: usize,
 ) -> SessionOutcome {
+    session(world, device, spec, index, false).0
+}
+
+/// [`run_session`], with every step the controller ran: its inputs and command.
+pub fn record_session(
+    world: &World,
+    device: &Device,
+    spec: &CampaignSpec,
+    index: usize,
+) -> (SessionOutcome, Vec<Step>) {
+    session(world, device, spec, index, true)
+}
+
+fn session(
+    world: &World,
+    device: &Device,
+    spec: &CampaignSpec,
+    index: usize,
+    record: bool,
+) -> (SessionOutcome, Vec<Step>) {
     let (session, faults) = draw_session(world, device, spec, index);
     let mut w = world.clone();
     if let Some(f) = faults.iter().find(|f| f.class == FaultClass::RiderFalls) {
@@ -411,12 +452,13 @@ pub fn run_session(
     }
     let n = faults.len();
     let Ok(ctl) = Controller::new(device.clone(), None) else {
-        return SessionOutcome {
+        let none = SessionOutcome {
             index,
             steps: 0,
             faults: Vec::new(),
             violations: Vec::new(),
         };
+        return (none, Vec::new());
     };
     let mut brain = Faulty {
         ctl,
@@ -438,6 +480,7 @@ pub fn run_session(
         last_t: 0.0,
         bar_base: (None, None),
         before_fall: None,
+        record: record.then(Vec::new),
     };
     run_with(&w, device, &session, None, Some(&mut brain));
     let outcomes = faults
@@ -457,12 +500,13 @@ pub fn run_session(
             }
         })
         .collect();
-    SessionOutcome {
+    let outcome = SessionOutcome {
         index,
         steps: brain.oracle.checked,
         faults: outcomes,
         violations: brain.violations,
-    }
+    };
+    (outcome, brain.record.unwrap_or_default())
 }
 
 /// Runs the campaign: batches of [`BATCH`] sessions (in parallel on `threads`, or rayon's
