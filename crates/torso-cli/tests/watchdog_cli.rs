@@ -118,6 +118,22 @@ impl Emulator {
         }
     }
 
+    /// The next event of each of two kinds the emulator reports on the same tick, in whichever
+    /// order they come (the circuit's `expired` and the drive's `neutral` are 15 µs apart, and
+    /// either may be written first).
+    fn next_both(&mut self, a: &str, b: &str) -> (Value, Value) {
+        let (mut first, mut second) = (None, None);
+        while first.is_none() || second.is_none() {
+            let v = self.next_any();
+            if v["event"] == a && first.is_none() {
+                first = Some(v);
+            } else if v["event"] == b && second.is_none() {
+                second = Some(v);
+            }
+        }
+        (first.unwrap_or_default(), second.unwrap_or_default())
+    }
+
     /// A fault outside torso, as a line on its stdin; returns its `fault` event.
     fn inject(&mut self, command: &str) -> Value {
         use std::io::Write as _;
@@ -443,12 +459,11 @@ fn a_break_in_the_heartbeat_wire_while_driving_is_an_e_stop_and_the_drive_does_n
     emu.next("refused");
     // The wire from the heartbeat line to the circuit breaks for half a second.
     let cut = emu.inject("heartbeat-cut 0.5");
-    let expired = emu.next("expired");
+    let (expired, neutral) = emu.next_both("expired", "neutral");
     assert!(
         expired["at_ns"].as_u64().unwrap() <= t_ns(&cut) + TIMEOUT_NS,
         "the circuit times out within its timeout of the break: {expired}"
     );
-    let neutral = emu.next("neutral");
     assert_eq!(neutral["cause"], "watchdog", "{neutral}");
     // The wire is back: the edges reach the circuit, which enables the drive again ...
     let back = emu.next("enabled");
