@@ -121,9 +121,6 @@ impl FaultClass {
             decel: s.stop_decel_mps2,
             latched: true,
         };
-        if !self.must_stop() {
-            return Expect::Limits;
-        }
         match self {
             FaultClass::ImuSilent => stop(s.imu_timeout_s + dt),
             FaultClass::ImuNonFinite | FaultClass::ImuImplausible => stop(0.0),
@@ -140,12 +137,18 @@ impl FaultClass {
                 decel: s.max_decel_mps2,
                 latched: false,
             },
-            _ => Expect::Limits,
+            FaultClass::ImuFrozen
+            | FaultClass::ImuBiasJump
+            | FaultClass::ImuBurst
+            | FaultClass::FsrOpen
+            | FaultClass::FsrStuck
+            | FaultClass::FsrDrift
+            | FaultClass::RandomButton => Expect::Limits,
         }
     }
 
     /// Whether the rules must stop the device for this fault (its [`Expect`] is not
-    /// [`Expect::Limits`]; the same with every valid configuration).
+    /// [`Expect::Limits`]; the same with every valid configuration, which a test holds to).
     pub fn must_stop(self) -> bool {
         !matches!(
             self,
@@ -388,5 +391,21 @@ pub fn apply(f: &Fault, mem: &mut Memory, t: f64, device: &Device, s: &mut Sense
         }
         FaultClass::RandomButton if on => s.button = true,
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use torso_core::config::DeviceConfig;
+
+    #[test]
+    fn must_stop_agrees_with_what_each_class_expects() {
+        let d = DeviceConfig::default().validate().unwrap();
+        for c in FaultClass::ALL {
+            let limits = matches!(c.expect(&d), Expect::Limits);
+            assert_eq!(c.must_stop(), !limits, "{}", c.name());
+            assert_eq!(FaultClass::parse(c.name()), Some(c));
+        }
     }
 }

@@ -274,17 +274,22 @@ impl Brain for Faulty<'_> {
         if !falling && clean.bar.is_some() {
             self.before_fall = clean.bar;
         }
-        let mut blind = clean.clone();
-        if falling && blind.bar.is_some() {
-            blind.bar = self.before_fall;
-        }
-        let mut deaf = s.clone();
-        deaf.estop = false;
-        let given = match self.mutation {
-            Some(Mutation::Blind) => &blind,
-            Some(Mutation::IgnoreEstop) => &deaf,
-            _ => &s,
+        // What a mutated controller is given instead (built only for a mutation).
+        let mutated = match self.mutation {
+            Some(Mutation::Blind) => {
+                let mut blind = clean.clone();
+                if falling && blind.bar.is_some() {
+                    blind.bar = self.before_fall;
+                }
+                Some(blind)
+            }
+            Some(Mutation::IgnoreEstop) => Some(Sensed {
+                estop: false,
+                ..s.clone()
+            }),
+            Some(Mutation::Unlimited) | None => None,
         };
+        let given = mutated.as_ref().unwrap_or(&s);
         let inp = Inputs {
             fsr_volts: given.volts.as_deref(),
             bar: given.bar,

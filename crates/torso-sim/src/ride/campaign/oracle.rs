@@ -169,10 +169,14 @@ impl Oracle {
         faults: &[(Fault, Expect)],
         shows: &[bool],
     ) -> Vec<Violation> {
-        let falling = faults
-            .iter()
-            .any(|(f, _)| f.class == super::catalogue::FaultClass::RiderFalls && t >= f.onset_s);
-        let at_once_ok = estop || falling || self.fall_in_inputs();
+        // Judged only for a stop at once (the bend scan is the oracle's costliest part).
+        let at_once_ok = || {
+            estop
+                || faults.iter().any(|(f, _)| {
+                    f.class == super::catalogue::FaultClass::RiderFalls && t >= f.onset_s
+                })
+                || self.fall_in_inputs()
+        };
         let mut out = Vec::new();
         let step = self.step;
         let mut fail = |rule: String, fault: Option<&Fault>| {
@@ -213,7 +217,7 @@ impl Oracle {
                     || need(pw, w, self.ang, self.ang) > dt + 1e-6;
                 if too_fast && zero {
                     // An emergency stop: SAF-9 allows it for SAF-3 and SAF-7 only.
-                    if !at_once_ok {
+                    if !at_once_ok() {
                         fail(
                             format!(
                                 "stopped at once from ({pv:.4}, {pw:.4}) without an e-stop input or a fall in the inputs"
